@@ -1,0 +1,27 @@
+"""``mlcms bench AREA [--quick]``."""
+
+from .. import bench
+
+
+def add_arguments(p):
+    p.add_argument("area", choices=(*bench.AREAS, "all"), help="what to measure")
+    p.add_argument("--quick", action="store_true",
+                   help="smaller runs, same keys, within a minute per area")
+
+
+def run(args):
+    areas = bench.AREAS if args.area == "all" else (args.area,)
+    missing = []
+    for area in areas:
+        try:
+            __import__(f"mlcms.bench.{area}")
+        except ModuleNotFoundError as e:
+            if e.name == f"mlcms.bench.{area}":
+                missing.append(area)
+                continue
+            raise
+        bench.run(area, args.quick)
+    if missing:
+        print(f"error: no benchmark for {', '.join(missing)} yet")
+        return 1
+    return 0
