@@ -130,7 +130,8 @@ def run(build_dir, toplevel, module, testcase=None, env=None, sim=None, seed=Non
         [str(Path(__file__).resolve().parent.parent), os.environ.get("PYTHONPATH", "")])
     with _outside_pytest():
         try:
-            runner.test(test_module=module, hdl_toplevel=toplevel, build_dir=build_dir,
+            runner.test(test_module=module, hdl_toplevel=toplevel, hdl_toplevel_lang="verilog",
+                        build_dir=build_dir,
                         test_dir=test_dir, testcase=testcase, extra_env=extra_env,
                         results_xml=str(results), seed=seed, timescale=("1ns", "1ps"))
         except SystemExit as e:

@@ -1,0 +1,1 @@
+"""Board-independent Amaranth cores. Cores meet only in ``firmware/``."""

@@ -1,0 +1,1 @@
+"""Real-time link cores: transmitter, receiver and their parts."""

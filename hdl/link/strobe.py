@@ -1,0 +1,57 @@
+"""Fractional rate generator: a one-cycle strobe at ``rate_hz`` on ``clk_hz``."""
+
+from math import gcd
+
+from amaranth import Module, Signal
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+from .params import check_clk_hz
+
+
+class FractionalStrobe(wiring.Component):
+    """Strobe ``rate_hz`` times per second of a ``clk_hz`` clock, on average.
+
+    A phase accumulator adds ``rate / g`` each cycle modulo ``clk / g``
+    (``g`` their gcd) and strobes when it wraps, so the long-run rate is
+    exact and each period is ``floor`` or ``ceil`` of ``clk / rate`` cycles.
+    When ``rate`` divides ``clk`` the strobe is exactly periodic.
+
+    Parameters
+    ----------
+    clk_hz : int, Hz
+    rate_hz : int, Hz (at most ``clk_hz``)
+
+    Attributes
+    ----------
+    restart : In(1)
+        Zero the phase: the next strobe comes a full period after this cycle.
+    strobe : Out(1)
+    """
+
+    restart: In(1)
+    strobe: Out(1)
+
+    def __init__(self, clk_hz, rate_hz):
+        check_clk_hz(clk_hz)
+        if not isinstance(rate_hz, int) or isinstance(rate_hz, bool) or rate_hz <= 0:
+            raise TypeError(f"Rate must be a positive integer, not {rate_hz!r}")
+        if rate_hz > clk_hz:
+            raise ValueError(f"Rate {rate_hz} Hz is higher than the clock frequency {clk_hz} Hz")
+        g = gcd(clk_hz, rate_hz)
+        self.increment = rate_hz // g
+        self.modulus = clk_hz // g
+        super().__init__()
+
+    def elaborate(self, platform):
+        m = Module()
+        acc = Signal(range(self.modulus))
+        nxt = Signal(range(self.modulus + self.increment))
+        m.d.comb += [nxt.eq(acc + self.increment), self.strobe.eq(nxt >= self.modulus)]
+        with m.If(self.restart):
+            m.d.sync += acc.eq(0)
+        with m.Elif(self.strobe):
+            m.d.sync += acc.eq(nxt - self.modulus)
+        with m.Else():
+            m.d.sync += acc.eq(nxt)
+        return m

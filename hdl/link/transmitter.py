@@ -1,0 +1,172 @@
+"""Link transmitter: START, then BODY and CHECK from a payload latched late."""
+
+from amaranth import Cat, Const, Module, Mux, Signal
+from amaranth.lib import crc, wiring
+from amaranth.lib.wiring import In, Out
+
+from . import hamming
+from .line8b10b import Encoder
+from .params import check_bit_rate, check_clk_hz
+from .strobe import FractionalStrobe
+
+START = 0xAAFE
+PACKET_BITS = 123
+MODES = ("free", "triggered")
+# START in wire order: bit i is the i-th bit sent.
+START_WIRE = int(f"{START:016b}"[::-1], 2)
+
+
+class Transmitter(wiring.Component):
+    """Serialise 64-bit payloads into link packets (``docs/link.md``).
+
+    The payload is sampled in the cycle before the first BODY bit goes on the
+    line (``latch`` is high in that cycle), so it is as fresh as it can be;
+    nothing is added in front of the air time.
+
+    Parameters
+    ----------
+    clk_hz : int, Hz
+        Clock frequency of the ``sync`` domain.
+    bit_rate : int, bit/s
+        Line bit rate; need not divide ``clk_hz`` (a fractional rate
+        generator keeps the long-run rate exact).
+    mode : ``"free"`` or ``"triggered"``
+        ``"free"``: packets back to back. ``"triggered"``: a packet starts in
+        the cycle after ``trigger``; between packets the line alternates at
+        the bit rate.
+
+    Attributes
+    ----------
+    payload : In(64)
+    trigger : In(1)
+        Start a packet (``"triggered"`` mode). A trigger while a packet is
+        on the line is ignored and counted in ``overruns``.
+    tx : Out(1)
+        Line output (registered).
+    latch : Out(1)
+        High in the cycle ``payload`` is sampled.
+    busy : Out(1)
+        A packet is on the line.
+    overruns : Out(16)
+        Triggers ignored because a packet was on the line (wraps).
+    """
+
+    payload: In(64)
+    trigger: In(1)
+    tx: Out(1)
+    latch: Out(1)
+    busy: Out(1)
+    overruns: Out(16)
+
+    def __init__(self, *, clk_hz, bit_rate, mode="free"):
+        check_clk_hz(clk_hz)
+        check_bit_rate(bit_rate, clk_hz)
+        if mode not in MODES:
+            raise ValueError(f"Mode must be one of 'free', 'triggered', not {mode!r}")
+        self.clk_hz = clk_hz
+        self.bit_rate = bit_rate
+        self.mode = mode
+        super().__init__()
+
+    def elaborate(self, platform):
+        m = Module()
+        m.submodules.rate = rate = FractionalStrobe(self.clk_hz, self.bit_rate)
+        m.submodules.enc = enc = Encoder()
+        m.submodules.crc = crc_unit = crc.catalog.CRC16_USB(data_width=8).create()
+
+        triggered = self.mode == "triggered"
+        # Bit on the line, 0..122; PACKET_BITS - 1 + idle in triggered mode.
+        index = Signal(range(PACKET_BITS), init=PACKET_BITS - 1)
+        idle = Signal(init=int(triggered))
+        latched = Signal(64)
+        crc_bytes = Signal(16)
+        rd = Signal()
+        group = Signal(range(10))
+        within = Signal(range(10))
+        shift = Signal(9)
+        ham = Signal(7)
+        ham_index = Signal(7)
+
+        # CRC of the latched payload, one byte per cycle after the latch;
+        # done 8 cycles later, long before group 8 needs it.
+        crc_step = Signal(range(9), init=8)
+        m.d.comb += [
+            crc_unit.start.eq(self.latch),
+            crc_unit.data.eq(Mux(self.latch, self.payload[:8], latched.word_select(crc_step, 8))),
+            crc_unit.valid.eq(self.latch | (crc_step < 8)),
+        ]
+        with m.If(self.latch):
+            m.d.sync += crc_step.eq(1)
+        with m.Elif(crc_step < 8):
+            m.d.sync += crc_step.eq(crc_step + 1)
+        m.d.comb += crc_bytes.eq(crc_unit.crc)
+
+        start = Signal()  # begin START bit 0 at the end of this cycle
+        if triggered:
+            m.d.comb += start.eq(self.trigger & idle)
+            with m.If(self.trigger & ~idle):
+                m.d.sync += self.overruns.eq(self.overruns + 1)
+            m.d.comb += rate.restart.eq(start)
+        step = Signal()
+        m.d.comb += step.eq(rate.strobe & ~start & ~idle)
+        nxt = Signal(range(PACKET_BITS + 1))
+        m.d.comb += nxt.eq(index + 1)
+
+        # The byte of the group that starts at the next step (group + 1).
+        byte = Signal(8)
+        with m.Switch(group + 1):
+            for g in range(1, 10):
+                with m.Case(g):
+                    if g < 8:
+                        m.d.comb += byte.eq(latched[8 * g:8 * g + 8])
+                    else:
+                        m.d.comb += byte.eq(crc_bytes[8 * (g - 8):8 * (g - 7)])
+        m.d.comb += [
+            enc.data.eq(Mux(self.latch, self.payload[:8], byte)),
+            enc.rd_in.eq(Mux(self.latch, 0, rd)),
+            self.latch.eq(step & (nxt == 16)),
+            self.busy.eq(~idle),
+        ]
+
+        # Next Hamming index of a BODY bit: skip the powers of two.
+        after = Signal(7)
+        m.d.comb += after.eq(ham_index + 1)
+        with m.Switch(ham_index):
+            for p in (4, 8, 16, 32, 64):
+                with m.Case(p - 1):
+                    m.d.comb += after.eq(p + 1)
+
+        line = Signal()  # the bit that goes on the line at this step
+        body_bit = Signal()
+        with m.If(start):
+            m.d.sync += [index.eq(0), idle.eq(0), self.tx.eq(START >> 15 & 1)]
+        with m.Elif(triggered and idle & rate.strobe):
+            m.d.sync += self.tx.eq(~self.tx)
+        with m.Elif(step):
+            with m.If(nxt < 16):
+                m.d.comb += line.eq(Const(START_WIRE, 16).bit_select(nxt[:4], 1))
+            with m.Elif(nxt < 116):
+                m.d.comb += body_bit.eq(1)
+                with m.If(self.latch | (within == 9)):
+                    m.d.comb += line.eq(enc.code[9])
+                    m.d.sync += [shift.eq(enc.code[:9]), rd.eq(enc.rd_out), within.eq(0)]
+                    with m.If(~self.latch):
+                        m.d.sync += group.eq(group + 1)
+                with m.Else():
+                    m.d.comb += line.eq(shift[8])
+                    m.d.sync += [shift.eq(shift << 1), within.eq(within + 1)]
+            with m.Elif(nxt < PACKET_BITS):
+                m.d.comb += line.eq(ham.bit_select((nxt - 116)[:3], 1))
+            with m.If(nxt == PACKET_BITS):
+                if triggered:
+                    m.d.sync += [idle.eq(1), self.tx.eq(~self.tx)]
+                else:
+                    m.d.sync += [index.eq(0), self.tx.eq(START >> 15 & 1)]
+            with m.Else():
+                m.d.sync += [index.eq(nxt), self.tx.eq(line)]
+            with m.If(self.latch):
+                m.d.sync += [latched.eq(self.payload), group.eq(0), ham_index.eq(3),
+                             ham.eq(Mux(line, 3, 0))]
+            with m.Elif(body_bit):
+                m.d.sync += [ham_index.eq(after), ham.eq(ham ^ Mux(line, after, 0))]
+        return m

@@ -1,0 +1,101 @@
+"""Transmitter against the cycle-level model (``host/link/transmitter.py``).
+
+Parameters come from the environment: CLK_HZ, BIT_RATE, MODE (free or
+triggered), PACKETS, SEED.
+"""
+
+import random
+
+import cocotb
+import numpy as np
+
+from host.link import transmitter as model
+
+from .common import Bench, env_int, line_edges, record_edges, record_rising
+
+CLK_HZ = env_int("CLK_HZ", 24_756_000)
+BIT_RATE = env_int("BIT_RATE", 1_280_000)
+PACKETS = env_int("PACKETS", 12)
+SEED = env_int("SEED", 1)
+
+CORNERS = [0, (1 << 64) - 1, 0xAAAAAAAAAAAAAAAA, 0x5555555555555555, 0x0123456789ABCDEF]
+
+
+def payload_list(n, rng):
+    out = list(CORNERS)
+    while len(out) < n:
+        out.append(rng.getrandbits(64))
+    return out[:n]
+
+
+def assert_same_edges(got, want):
+    for i, (g, w) in enumerate(zip(got, want)):
+        assert g == w, f"line edge {i}: gateware {g}, model {w} (cycle, value)"
+    assert len(got) == len(want), f"{len(got)} line edges from the gateware, {len(want)} from the model"
+
+
+@cocotb.test()
+async def test_free_running_line_matches_model(dut):
+    rng = random.Random(SEED)
+    payloads = payload_list(PACKETS, rng)
+    b = Bench(dut)
+    dut.payload.value = payloads[0]
+    dut.trigger.value = 0
+    await b.start()
+    edges, latches = [], []
+    cocotb.start_soon(record_edges(b, dut.tx, edges))
+    cocotb.start_soon(record_rising(b, dut.latch, latches))
+    n_cycles = int(model.nth_strobe(CLK_HZ, BIT_RATE, PACKETS * 123 - 1)) + 1
+    for i in range(1, PACKETS):
+        while len(latches) < i:
+            await b.at_cycle(b.now_cycle() + 1)
+        # payload i is presented in the cycle after latch i - 1
+        await b.at_cycle(latches[-1] + 1)
+        dut.payload.value = payloads[i]
+    await b.at_cycle(n_cycles, 0)
+    trace = model.free_running(CLK_HZ, BIT_RATE, payloads, n_cycles)
+    assert latches == list(trace.latch_cycles), f"latch cycles {latches} != model {list(trace.latch_cycles)}"
+    assert_same_edges(edges, line_edges(trace.line, n_cycles))
+
+
+@cocotb.test()
+async def test_triggered_line_matches_model(dut):
+    rng = random.Random(SEED + 1)
+    b = Bench(dut)
+    dut.payload.value = 0
+    dut.trigger.value = 0
+    await b.start()
+    edges = []
+    cocotb.start_soon(record_edges(b, dut.tx, edges))
+    packet_cycles = int(model.nth_strobe(CLK_HZ, BIT_RATE, 123)) + 2
+    # triggers: mostly spaced by more than a packet, some too early (overruns)
+    triggers, c = [], 40
+    for _ in range(PACKETS):
+        triggers.append(c)
+        if rng.random() < 0.25:
+            triggers.append(c + rng.randrange(1, packet_cycles))
+        c += packet_cycles + rng.randrange(0, 3 * packet_cycles // 10)
+    triggers = sorted(set(triggers))
+    n_cycles = c + packet_cycles
+    changes = sorted(rng.sample(range(1, n_cycles), PACKETS * 20))
+    values = {cy: rng.getrandbits(64) for cy in changes}
+    events = sorted([(cy, "p") for cy in changes] + [(cy, "t") for cy in triggers])
+    for cy, kind in events:
+        await b.at_cycle(cy)
+        if kind == "p":
+            dut.payload.value = values[cy]
+        else:
+            dut.trigger.value = 1
+            await b.at_cycle(cy + 1)
+            dut.trigger.value = 0
+    await b.at_cycle(n_cycles, 0)
+
+    def payload_at(cycle, keys=changes):
+        i = np.searchsorted(keys, cycle, side="right") - 1
+        return values[keys[i]] if i >= 0 else 0
+
+    trace = model.triggered(CLK_HZ, BIT_RATE, payload_at, triggers, n_cycles)
+    assert_same_edges(edges, line_edges(trace.line, n_cycles))
+    assert int(dut.overruns.value) == trace.overruns, (int(dut.overruns.value), trace.overruns)
+    assert trace.overruns > 0, "the bench must exercise an overrun"
+
