@@ -55,6 +55,12 @@ def _setup_verilator():
     if shutil.which("perl") is None:
         raise SimulatorMissing("Verilator needs perl on the PATH")
     os.environ["VERILATOR_ROOT"] = str(root)
+    # The wheel's verilated.mk leaves the "include a precompiled header"
+    # flag empty, so large designs (split into several C++ files) fail to
+    # link with GCC; give it the flag GCC understands.
+    flag = "CFG_CXXFLAGS_PCH_I=-include"
+    if flag not in os.environ.get("MAKEFLAGS", ""):
+        os.environ["MAKEFLAGS"] = f"{os.environ.get('MAKEFLAGS', '')} {flag}".strip()
     os.environ["PATH"] = f"{root / 'bin'}{os.pathsep}{os.environ.get('PATH', '')}"
 
 

@@ -1,0 +1,159 @@
+"""Channel models for the link: what a radio does to the line.
+
+The line is modelled as a sequence of bits sent at the transmitter's bit
+period, turned into edge times, distorted, and sampled on the receiver's
+clock. Times are in receiver clock cycles (floats) so that clock offset and
+jitter are exact and independent of the clock frequency.
+
+Impairments
+-----------
+- independent bit errors at a BER (:func:`flip_bits`) and bursts of errors
+  (:func:`burst_errors`, a Gilbert-Elliott two-state channel);
+- clock offset between the two ends (``offset``: the transmitter's clock is
+  ``1 + offset`` times the nominal, so its bits are shorter for
+  ``offset > 0``);
+- edge jitter, uniform in ``[-jitter, +jitter]`` receiver samples;
+- noise bursts (random levels), a dead line (constant level), truncated
+  packets and a transmitter restart mid-packet (:func:`packet_stream`).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .packet import PACKET_BITS, encode_packets
+
+
+def _check_probability(name, p):
+    if not isinstance(p, (int, float)) or not 0 <= p <= 1:
+        raise ValueError(f"{name} must be a probability in [0, 1], not {p!r}")
+
+
+def flip_bits(bits, ber, rng):
+    """Flip each bit independently with probability ``ber``; returns (bits, mask)."""
+    _check_probability("BER", ber)
+    bits = np.asarray(bits, dtype=np.uint8)
+    mask = (rng.random(bits.shape) < ber).astype(np.uint8)
+    return bits ^ mask, mask
+
+
+def burst_errors(bits, p_enter, p_exit, ber_bad, rng, ber_good=0.0):
+    """Gilbert-Elliott errors: a good and a bad state with their own BER.
+
+    ``p_enter`` / ``p_exit`` are the per-bit probabilities of entering and
+    leaving the bad state. Returns ``(bits, mask)``.
+    """
+    for name, p in (("Burst entry probability", p_enter), ("Burst exit probability", p_exit),
+                    ("Bad-state BER", ber_bad), ("Good-state BER", ber_good)):
+        _check_probability(name, p)
+    bits = np.asarray(bits, dtype=np.uint8)
+    bad = np.zeros(bits.size, dtype=bool)
+    state = False
+    u = rng.random(bits.size)
+    for i in range(bits.size):
+        state = (u[i] >= p_exit) if state else (u[i] < p_enter)
+        bad[i] = state
+    ber = np.where(bad, ber_bad, ber_good)
+    mask = (rng.random(bits.size) < ber).astype(np.uint8)
+    return bits ^ mask, mask
+
+
+@dataclass
+class Stream:
+    """Bits on the wire and which packet each bit belongs to."""
+
+    bits: np.ndarray       # uint8
+    packet: np.ndarray     # index of the packet each bit belongs to (-1: idle)
+    payloads: np.ndarray   # uint64, the payload of each packet
+
+
+def packet_stream(payloads, truncate=None, restart=None, idle_bits=0, rng=None):
+    """Back-to-back packets, optionally damaged at the transmitter.
+
+    Parameters
+    ----------
+    truncate : dict {packet index: bits kept}
+        Cut a packet after that many bits and leave the line idle (low) for
+        ``idle_bits`` bit times, as when a transmitter stops mid-packet.
+    restart : dict {packet index: bits kept}
+        Cut a packet and start the next one at once (a transmitter reset).
+    """
+    payloads = np.asarray(payloads, dtype=np.uint64)
+    pk = encode_packets(payloads)
+    truncate, restart = truncate or {}, restart or {}
+    parts, owner = [], []
+    for i in range(payloads.size):
+        bits = pk[i]
+        if i in truncate:
+            bits = bits[:truncate[i]]
+            parts += [bits, np.zeros(idle_bits, np.uint8)]
+            owner += [np.full(bits.size, i), np.full(idle_bits, -1)]
+        elif i in restart:
+            bits = bits[:restart[i]]
+            parts.append(bits)
+            owner.append(np.full(bits.size, i))
+        else:
+            parts.append(bits)
+            owner.append(np.full(PACKET_BITS, i))
+    return Stream(np.concatenate(parts).astype(np.uint8), np.concatenate(owner), payloads)
+
+
+def line_from_bits(bits, samples_per_bit, n_cycles, *, cycles_per_sample=1.0, offset=0.0,
+                   jitter=0.0, t0=0.0, rng=None, idle=0):
+    """Sample a bit sequence on the receiver's clock.
+
+    Parameters
+    ----------
+    samples_per_bit : float
+        Receiver samples per nominal bit (16).
+    cycles_per_sample : float
+        Receiver clock cycles per sample (1 for an exact 16x tick).
+    offset : float
+        Relative clock offset of the transmitter (0.02 = 2 % fast).
+    jitter : float, samples
+        Peak edge jitter (uniform).
+    t0 : float, cycles
+        When the first bit starts.
+
+    Returns the line value in each of ``n_cycles`` cycles; before ``t0`` and
+    after the last bit the line is ``idle``.
+    """
+    if not 0 <= jitter < samples_per_bit / 2:
+        raise ValueError(f"Jitter must be in [0, half a bit), not {jitter!r}")
+    if not -0.2 < offset < 0.2:
+        raise ValueError(f"Clock offset must be within +-20 %, not {offset!r}")
+    bits = np.asarray(bits, dtype=np.uint8)
+    period = samples_per_bit * cycles_per_sample / (1.0 + offset)
+    edges = t0 + period * np.arange(bits.size + 1, dtype=np.float64)
+    if jitter:
+        rng = rng or np.random.default_rng()
+        edges[1:-1] += rng.uniform(-jitter, jitter, bits.size - 1) * cycles_per_sample
+        edges = np.maximum.accumulate(edges)
+    # A cycle samples the line at its start: bit i covers [edges[i], edges[i+1]).
+    t = np.arange(n_cycles, dtype=np.float64)
+    i = np.searchsorted(edges, t, side="right") - 1
+    inside = (i >= 0) & (i < bits.size)
+    out = np.full(n_cycles, idle, dtype=np.uint8)
+    out[inside] = bits[i[inside]]
+    return out
+
+
+def noise_burst(line, start, length, rng, mean_run=3.0):
+    """Overwrite ``length`` cycles from ``start`` with random levels."""
+    line = np.array(line, dtype=np.uint8)
+    end = min(line.size, start + length)
+    c = start
+    level = int(rng.integers(2))
+    while c < end:
+        run = 1 + int(rng.exponential(mean_run))
+        line[c:min(end, c + run)] = level
+        level ^= 1
+        c += run
+    return line
+
+
+def dead_line(line, start, length, level=0):
+    """Hold the line at ``level`` for ``length`` cycles from ``start``."""
+    line = np.array(line, dtype=np.uint8)
+    line[start:start + length] = level
+    return line
