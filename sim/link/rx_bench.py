@@ -137,7 +137,9 @@ async def test_single_bit_error_at_every_position(dut):
     want = compare(*(await drive_and_watch(dut, line)), line)
     got = dict(zip(want.payloads.tolist(), want.corrected.tolist()))
     for i in range(123):
-        if i < 16:
+        if i < 16 and TOL:
+            assert int(p[i]) in got, f"START with one wrong bit (at {i}) was not accepted"
+        elif i < 16:
             assert int(p[i]) not in got, f"packet with a START error at bit {i} was accepted"
         else:
             assert got.get(int(p[i])) is True, f"error at bit {i} was not corrected"
