@@ -1,0 +1,78 @@
+"""The main job: emit every core's Verilog, lint it, size it, run the loopback.
+
+Outputs go to ``build/verilog/`` (one file per core) and
+``build/summary.json``; the summary table is printed.
+"""
+
+import json
+import sys
+import time
+from pathlib import Path
+
+from . import BUILD
+
+
+def link_cores():
+    from hdl.link.params import THESIS_CLK_HZ
+    from hdl.link.receiver import Receiver
+    from hdl.link.transmitter import Transmitter
+
+    rate = 1_280_000
+    yield "link_tx", lambda: Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=rate, mode="free")
+    yield "link_tx_triggered", lambda: Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=rate, mode="triggered")
+    yield "link_rx", lambda: Receiver(clk_hz=THESIS_CLK_HZ, bit_rate=rate)
+
+
+def cores():
+    """``(name, factory)`` of every core the build emits."""
+    yield from link_cores()
+    # Other subsystems register here as they land (motion, cpt).
+    for module in ("hdl.motion.cores", "hdl.cpt.cores"):
+        try:
+            mod = __import__(module, fromlist=["CORES"])
+        except ModuleNotFoundError as e:
+            if e.name == module:
+                continue
+            raise
+        yield from mod.CORES()
+
+
+def say(text):
+    print(text, file=sys.stderr, flush=True)
+
+
+def build_all(out=None):
+    from host.link import loopback
+
+    from .hdltools import emit, ice40_stat, verilator_lint
+
+    out = Path(out) if out else BUILD
+    vdir = out / "verilog"
+    vdir.mkdir(parents=True, exist_ok=True)
+    rows, failures = [], []
+    items = list(cores())
+    for i, (name, make) in enumerate(items, 1):
+        t = time.perf_counter()
+        say(f"[{i}/{len(items)}] {name}: emit, lint, synthesise for iCE40 UP5K ...")
+        text = emit(make(), name)
+        (vdir / f"{name}.v").write_text(text)
+        ok, log = verilator_lint(text, name)
+        if not ok:
+            failures.append(name)
+            (vdir / f"{name}.lint.txt").write_text(log)
+        stat = ice40_stat(text, name)
+        rows.append({"core": name, "lint": "clean" if ok else "FAILED", **stat,
+                     "seconds": round(time.perf_counter() - t, 1)})
+    say("loopback on the host model (2000 packets, BER 1e-3, +1 % offset, 1 sample jitter) ...")
+    lb = loopback.run(packets=2000, ber=1e-3, offset=0.01, jitter=1.0)
+    summary = {"cores": rows, "loopback": lb, "verilog": str(vdir)}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+
+    print(f"{'core':<22}{'lint':<8}{'LUT4':>7}{'FF':>7}{'carry':>7}{'BRAM':>6}{'DSP':>5}")
+    for r in rows:
+        print(f"{r['core']:<22}{r['lint']:<8}{r['lut4']:>7}{r['ff']:>7}{r['carry']:>7}{r['ram']:>6}{r['dsp']:>5}")
+    print(f"loopback: {lb['packets']} packets at {lb['bit_rate'] / 1e6:.3f} Mbit/s, "
+          f"{lb['ok'] + lb['corrected']} received ({lb['corrected']} corrected), {lb['dropped']} dropped, "
+          f"{lb['undetected']} undetected, latency {lb['latency_us_mean']:.1f} us mean")
+    print(f"Verilog in {vdir}, summary in {out / 'summary.json'}")
+    return 1 if failures else 0
