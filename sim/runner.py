@@ -97,9 +97,11 @@ def build(name, sources, toplevel, sim=None):
             if sim == "verilator":
                 # Amaranth's Verilog is lint-clean under -Wall (tests/link
                 # checks it); the harness build need not repeat the lint.
-                args = ["-Wno-fatal", "-O3", "--x-assign", "fast", "--x-initial", "fast"]
+                args = ["-Wno-fatal", "-Wno-lint", "-Wno-style", "-O3",
+                        "--x-assign", "fast", "--x-initial", "fast"]
             runner.build(sources=paths, hdl_toplevel=toplevel, build_dir=build_dir,
-                         build_args=args, always=True, timescale=("1ns", "1ps"))
+                         build_args=args, always=True, timescale=("1ns", "1ps"),
+                         log_file=build_dir / "build.log")
             done.write_text(toplevel)
     return build_dir
 
@@ -139,7 +141,8 @@ def run(build_dir, toplevel, module, testcase=None, env=None, sim=None, seed=Non
             runner.test(test_module=module, hdl_toplevel=toplevel, hdl_toplevel_lang="verilog",
                         build_dir=build_dir,
                         test_dir=test_dir, testcase=testcase, extra_env=extra_env,
-                        results_xml=str(results), seed=seed, timescale=("1ns", "1ps"))
+                        results_xml=str(results), seed=seed, timescale=("1ns", "1ps"),
+                        log_file=test_dir / "sim.log")
         except SystemExit as e:
             if not results.exists():
                 raise AssertionError(f"simulator exited with {e.code} and wrote no results") from None
@@ -154,7 +157,8 @@ def run(build_dir, toplevel, module, testcase=None, env=None, sim=None, seed=Non
         elif case.find("skipped") is None:
             passed.append(case.get("name"))
     if failed:
-        raise AssertionError("cocotb tests failed:\n  " + "\n  ".join(failed))
+        raise AssertionError("cocotb tests failed:\n  " + "\n  ".join(failed)
+                             + f"\n(simulator log: {test_dir / 'sim.log'})")
     if not passed:
         raise AssertionError(f"no cocotb test ran in {module} (testcase={testcase!r})")
     return passed

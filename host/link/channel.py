@@ -157,3 +157,26 @@ def dead_line(line, start, length, level=0):
     line = np.array(line, dtype=np.uint8)
     line[start:start + length] = level
     return line
+
+
+def longest_run(bits):
+    bits = np.asarray(bits)
+    change = np.nonzero(np.diff(bits) != 0)[0]
+    edges = np.concatenate([[-1], change, [bits.size - 1]])
+    return int(np.diff(edges).max())
+
+
+def long_run_payloads(n=4, search=200_000, seed=7):
+    """Payloads whose packet, followed by the next START, holds the longest
+    runs of equal bits the format allows (around the raw CHECK bits)."""
+    rng = np.random.default_rng(seed)
+    p = rng.integers(0, 2**63, size=search, dtype=np.uint64) * np.uint64(2) + np.uint64(1)
+    bits = encode_packets(p)
+    tail = np.concatenate([bits[:, 90:], np.tile(bits[0, :8], (p.size, 1))], axis=1)
+    runs = np.zeros(p.size, dtype=np.int64)
+    cur = np.ones(p.size, dtype=np.int64)
+    for k in range(1, tail.shape[1]):
+        cur = np.where(tail[:, k] == tail[:, k - 1], cur + 1, 1)
+        runs = np.maximum(runs, cur)
+    best = np.argsort(runs)[::-1][:n]
+    return [int(x) for x in p[best]], int(runs[best[0]])

@@ -6,7 +6,8 @@ import json
 def add_arguments(p):
     p.add_argument("--bit-rate", type=int, default=1_280_000, help="bit/s (default 1280000)")
     p.add_argument("--clk-hz", type=int, default=24_756_000, help="receiver clock, Hz (default 24756000)")
-    p.add_argument("--packets", type=int, default=2000)
+    p.add_argument("--packets", type=int, default=None,
+                   help="packets to send (default 2000 on the model, 100 with --hdl)")
     p.add_argument("--ber", type=float, default=0.0, help="independent bit error rate")
     p.add_argument("--offset", type=float, default=0.0, help="transmitter clock offset, e.g. 0.01 = +1 %%")
     p.add_argument("--jitter", type=float, default=0.0, help="peak edge jitter, receiver samples")
@@ -14,31 +15,71 @@ def add_arguments(p):
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("--hdl", action="store_true",
-                   help="run on the simulated gateware (not available yet: see docs/link.md)")
+                   help="run on the simulated gateware (Verilator, or SIM=icarus) instead of the model")
 
 
 def run(args):
-    if args.hdl:
-        print("error: --hdl is not implemented yet; the gateware is held against this model "
-              "by the cocotb benches (make test)")
+    if args.packets is None:
+        args.packets = 100 if args.hdl else 2000
+    try:
+        r = run_hdl(args) if args.hdl else run_model(args)
+    except (ValueError, TypeError) as e:
+        print(f"error: {e}")
         return 2
-    from host.link import loopback
-
-    from ..progress import bar
-
-    with bar(args.packets, "loopback", unit="pkt", enabled=not args.json) as b:
-        try:
-            r = loopback.run(bit_rate=args.bit_rate, clk_hz=args.clk_hz, packets=args.packets,
-                             ber=args.ber, offset=args.offset, jitter=args.jitter,
-                             start_tolerance=args.start_tolerance, seed=args.seed, progress=b.update)
-        except (ValueError, TypeError) as e:
-            print(f"error: {e}")
-            return 2
     if args.json:
         print(json.dumps(r, sort_keys=True))
         return 0
     print(format_table(r))
     return 0
+
+
+def run_model(args):
+    from host.link import loopback
+
+    from ..progress import bar
+
+    with bar(args.packets, "loopback", unit="pkt", enabled=not args.json) as b:
+        r = loopback.run(bit_rate=args.bit_rate, clk_hz=args.clk_hz, packets=args.packets,
+                         ber=args.ber, offset=args.offset, jitter=args.jitter,
+                         start_tolerance=args.start_tolerance, seed=args.seed, progress=b.update)
+    return r
+
+
+def run_hdl(args, quiet=None):
+    """The same loopback on the generated Verilog of both cores."""
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from sim import runner
+    from sim.link.loopback_top import LinkLoopback
+
+    from ..hdltools import emit
+
+    quiet = args.json if quiet is None else quiet
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, file=sys.stderr, flush=True))
+    top = LinkLoopback(tx_clk_hz=args.clk_hz, rx_clk_hz=args.clk_hz, bit_rate=args.bit_rate,
+                       start_tolerance=args.start_tolerance)
+    say(f"building the loopback design ({runner.simulator()}) ...")
+    d = runner.build(f"link_loopback_{args.bit_rate}_{args.clk_hz}_{args.start_tolerance}",
+                     {"link_loopback.v": emit(top, "link_loopback")}, "link_loopback")
+    say(f"simulating {args.packets} packets on the gateware (about 0.2 s each) ...")
+    with tempfile.TemporaryDirectory() as tmp:
+        result = Path(tmp) / "loopback.json"
+        env = {"TX_CLK_HZ": args.clk_hz, "RX_CLK_HZ": args.clk_hz, "BIT_RATE": args.bit_rate,
+               "OFFSET": args.offset, "JITTER": args.jitter, "BER": args.ber,
+               "PACKETS": args.packets, "SEED": args.seed, "RESULT": result}
+        try:
+            runner.run(d, "link_loopback", "sim.link.loopback_bench", env=env)
+        except AssertionError as e:
+            if not result.exists():
+                raise
+            say(f"warning: {e}")
+        r = json.loads(result.read_text())
+    c = r.pop("receiver_counters")
+    r.update({k: c[k] for k in ("start_seen", "ecc", "code", "crc")})
+    r.update({"clk_hz": args.clk_hz, "start_tolerance": args.start_tolerance, "simulated": True})
+    return r
 
 
 def format_table(r):

@@ -7,7 +7,7 @@ written at the end of cycle ``c`` shows its new value during cycle ``c + 1``.
 import os
 
 from cocotb.clock import Clock
-from cocotb.triggers import Edge, RisingEdge, Timer
+from cocotb.triggers import RisingEdge, Timer
 from cocotb.utils import get_sim_time
 
 PERIOD_NS = 10
@@ -49,7 +49,7 @@ class Bench:
 async def record_edges(bench, signal, out):
     """Append ``(cycle, new value)`` for every change of ``signal``."""
     while True:
-        await Edge(signal)
+        await signal.value_change
         out.append((bench.now_cycle(), int(signal.value)))
 
 

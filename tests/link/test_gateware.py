@@ -8,7 +8,9 @@ from hdl.link.transmitter import Transmitter
 from mlcms.hdltools import emit, verilator_lint
 from sim import runner
 
-from .helpers import build_rx, build_tx, long_run_payloads
+from host.link.channel import long_run_payloads
+
+from .helpers import build_rx, build_tx
 
 EXACT_CLK_HZ = 16 * 1_280_000  # an exact 16x sample tick at 1.28 Mbit/s
 

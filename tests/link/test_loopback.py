@@ -1,0 +1,79 @@
+"""The link end to end: host model and gateware."""
+
+import json
+
+import pytest
+
+from hdl.link.params import THESIS_BIT_RATES, THESIS_CLK_HZ
+from host.link import loopback
+from mlcms import cli
+from mlcms.hdltools import emit
+from sim import runner
+from sim.link.loopback_top import LinkLoopback
+
+JSON_KEYS = {"packets", "ok", "corrected", "dropped", "undetected", "latency_us_mean",
+             "latency_us_max", "bit_rate"}
+
+
+def air_time_us(bit_rate):
+    return 107 / bit_rate * 1e6
+
+
+@pytest.mark.parametrize("bit_rate", THESIS_BIT_RATES)
+def test_model_loopback_is_lossless_on_a_clean_line(bit_rate):
+    r = loopback.run(bit_rate=bit_rate, packets=300, seed=bit_rate)
+    assert r["ok"] == 300 and r["dropped"] == 0 and r["undetected"] == 0
+    # latency is the air time of BODY + CHECK, give or take a sample
+    assert abs(r["latency_us_max"] - air_time_us(bit_rate)) < 1e6 / (16 * bit_rate) + 0.3
+
+
+def test_model_loopback_counts_every_loss():
+    r = loopback.run(packets=1500, ber=1e-2, offset=0.01, jitter=1.0, seed=3)
+    assert r["ok"] + r["corrected"] + r["dropped"] == r["packets"]
+    assert r["corrected"] > 0 and r["dropped"] > 0 and r["undetected"] == 0
+    assert r["ecc"] + r["code"] + r["crc"] > 0
+
+
+def test_loopback_cli_json_has_the_documented_keys(capsys):
+    assert cli.main(["loopback", "--packets", "50", "--ber", "1e-3", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert JSON_KEYS <= set(r)
+    assert r["packets"] == 50
+
+
+def test_loopback_cli_rejects_bad_parameters(capsys):
+    assert cli.main(["loopback", "--packets", "0"]) == 2
+    assert "Packet count must be a positive integer, not 0" in capsys.readouterr().out
+    assert cli.main(["loopback", "--ber", "2", "--packets", "5"]) == 2
+    assert "BER must be a probability in [0, 1], not 2.0" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("bit_rate", THESIS_BIT_RATES)
+def test_gateware_loopback_latency_per_bit_rate(sim_name, bit_rate, tmp_path):
+    top = LinkLoopback(tx_clk_hz=THESIS_CLK_HZ, rx_clk_hz=THESIS_CLK_HZ, bit_rate=bit_rate)
+    d = runner.build(f"link_loopback_{bit_rate}_{THESIS_CLK_HZ}_0",
+                     {"link_loopback.v": emit(top, "link_loopback")}, "link_loopback")
+    out = tmp_path / "r.json"
+    runner.run(d, "link_loopback", "sim.link.loopback_bench",
+               env={"BIT_RATE": bit_rate, "PACKETS": 12, "RESULT": out})
+    r = json.loads(out.read_text())
+    assert r["ok"] == 12
+    bit_cycles = THESIS_CLK_HZ / bit_rate
+    # latch -> valid: the air time of 107 bits, plus at most one bit of clock
+    # recovery and a few cycles of synchroniser and decoding
+    assert r["latency_cycles_max"] <= 108 * bit_cycles + 8
+    assert r["latency_cycles_max"] >= 106 * bit_cycles
+
+
+def test_gateware_loopback_with_offset_errors_and_jitter(sim_name, tmp_path):
+    top = LinkLoopback(tx_clk_hz=THESIS_CLK_HZ, rx_clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000)
+    d = runner.build(f"link_loopback_1280000_{THESIS_CLK_HZ}_0",
+                     {"link_loopback.v": emit(top, "link_loopback")}, "link_loopback")
+    out = tmp_path / "r.json"
+    runner.run(d, "link_loopback", "sim.link.loopback_bench",
+               env={"BIT_RATE": 1_280_000, "PACKETS": 30, "RESULT": out, "BER": 0.01,
+                    "OFFSET": -0.01, "JITTER": 1, "SEED": 5})
+    r = json.loads(out.read_text())
+    assert r["undetected"] == 0
+    assert r["ok"] + r["corrected"] + r["dropped"] == 30
+    assert r["corrected"] > 0
