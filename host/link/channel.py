@@ -99,7 +99,7 @@ def packet_stream(payloads, truncate=None, restart=None, idle_bits=0, rng=None):
 
 
 def line_from_bits(bits, samples_per_bit, n_cycles, *, cycles_per_sample=1.0, offset=0.0,
-                   jitter=0.0, t0=0.0, rng=None, idle=0):
+                   jitter=0.0, t0=0.0, rng=None, idle=0, worst_case=0):
     """Sample a bit sequence on the receiver's clock.
 
     Parameters
@@ -114,6 +114,11 @@ def line_from_bits(bits, samples_per_bit, n_cycles, *, cycles_per_sample=1.0, of
         Peak edge jitter (uniform).
     t0 : float, cycles
         When the first bit starts.
+    worst_case : 0, 1 or -1
+        0: uniform random jitter. +-1: every bit boundary moved by exactly
+        ``jitter``, alternating in sign, so that every other run of equal
+        bits is ``2 jitter`` samples shorter and the others as much longer
+        (the sign picks which): the worst case for the clock recovery.
 
     Returns the line value in each of ``n_cycles`` cycles; before ``t0`` and
     after the last bit the line is ``idle``.
@@ -125,7 +130,11 @@ def line_from_bits(bits, samples_per_bit, n_cycles, *, cycles_per_sample=1.0, of
     bits = np.asarray(bits, dtype=np.uint8)
     period = samples_per_bit * cycles_per_sample / (1.0 + offset)
     edges = t0 + period * np.arange(bits.size + 1, dtype=np.float64)
-    if jitter:
+    if jitter and worst_case:
+        change = np.nonzero(bits[1:] != bits[:-1])[0] + 1  # boundaries where the level changes
+        sign = worst_case * np.where(np.arange(change.size) % 2 == 0, 1.0, -1.0)
+        edges[change] += sign * jitter * cycles_per_sample
+    elif jitter:
         rng = rng or np.random.default_rng()
         edges[1:-1] += rng.uniform(-jitter, jitter, bits.size - 1) * cycles_per_sample
         edges = np.maximum.accumulate(edges)

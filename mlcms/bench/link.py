@@ -12,8 +12,12 @@ Figures (keys of ``build/bench/link.json``):
   to the thesis' eq. 6.4 single-link delay 3 n_p / (2 d_r) and air time.
 - ``start_tolerance_loss``: packet loss with and without the one-wrong-bit
   START tolerance at BER 1e-3 and 1e-2, and false locks per million bits.
-- ``dcr_tolerance``: largest clock offset with zero bit errors per jitter,
-  for an exact 16x tick and for the thesis clock at each rate.
+- ``dcr_tolerance``: largest clock offset (each sign) with zero bit errors
+  per peak jitter, under worst-case jitter (every run of equal bits
+  shortened or lengthened by twice the jitter) and packets that hold the
+  longest runs the format allows (11 bits), for an exact 16x tick and for
+  the thesis clock at each rate; ``dcr_tolerance_theory`` is the spec's
+  bound for L = 11.
 - ``ice40_lc``: LUT4 count (``tx``, ``rx``) from YoWASP Yosys ``synth_ice40``.
 """
 
@@ -104,20 +108,25 @@ def _dcr_tolerance(clk_hz, bit_rate, jitter, packets, offsets):
     p = np.concatenate([np.array(worst, np.uint64), rng.integers(0, 2**63, size=packets, dtype=np.uint64)])
     s = channel.packet_stream(p)
     cps = clk_hz / (16 * bit_rate)
+    def error_free(e):
+        n = int(40 + (s.bits.size + 2) * 16 * cps / (1 + e)) + 64
+        for phase in (1, -1):  # worst-case jitter, both alignments
+            for t0 in (40.0, 40.37, 40.71):  # and a few sampling phases
+                line = channel.line_from_bits(s.bits, 16, n, cycles_per_sample=cps, offset=e,
+                                              jitter=jitter, t0=t0, worst_case=phase)
+                ticks = strobe_cycles(clk_hz, 16 * bit_rate, n)
+                bits, _ = dcr.recover(line[ticks])
+                win = np.lib.stride_tricks.sliding_window_view(bits, 16)
+                first = np.nonzero((win == s.bits[:16]).all(axis=1))[0]
+                if not (first.size and np.array_equal(bits[first[0]:first[0] + s.bits.size], s.bits)):
+                    return False
+        return True
+
     best = {}
     for sign in (1, -1):
         best[sign] = 0.0
         for off in offsets:
-            e = sign * off
-            n = int(40 + (s.bits.size + 2) * 16 * cps / (1 + e)) + 64
-            line = channel.line_from_bits(s.bits, 16, n, cycles_per_sample=cps, offset=e,
-                                          jitter=jitter, t0=40.0, rng=np.random.default_rng(9))
-            ticks = strobe_cycles(clk_hz, 16 * bit_rate, n)
-            bits, _ = dcr.recover(line[ticks])
-            win = np.lib.stride_tricks.sliding_window_view(bits, 16)
-            first = np.nonzero((win == s.bits[:16]).all(axis=1))[0]
-            ok = first.size and np.array_equal(bits[first[0]:first[0] + s.bits.size], s.bits)
-            if not ok:
+            if not error_free(sign * off):
                 break
             best[sign] = off
     return {"plus": best[1], "minus": -best[-1]}
@@ -165,7 +174,7 @@ def measure(quick):
     out["false_locks_per_million_bits"] = {
         "without": _false_locks(1e-2, fl_packets, 0), "with": _false_locks(1e-2, fl_packets, 1)}
 
-    offsets = np.round(np.arange(0.0025, 0.0601, 0.0025 if not quick else 0.005), 4).tolist()
+    offsets = np.round(np.arange(0.0025, 0.0601, 0.0025), 4).tolist()
     pk = 20 if quick else 120
     out["dcr_tolerance"] = {"exact_tick": {}, "thesis_clock": {}}
     for j in (0, 1, 2, 3):
@@ -175,6 +184,8 @@ def measure(quick):
         out["dcr_tolerance"]["thesis_clock"][str(rate)] = {
             f"jitter_{j}": _dcr_tolerance(CLK, rate, j, pk, offsets) for j in (0, 1, 2)}
 
+    out["dcr_tolerance_theory"] = {
+        f"jitter_{j}": {"plus": (8 - 2 * j) / 176, "minus": -(6 - 2 * j) / 176} for j in (0, 1, 2, 3)}
     tx = ice40_stat(emit(Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000), "link_tx"), "link_tx")
     rx = ice40_stat(emit(Receiver(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000), "link_rx"), "link_rx")
     out["ice40_lc"] = {"tx": tx["lut4"], "rx": rx["lut4"]}

@@ -25,6 +25,7 @@ SEED = env_int("SEED", 1)
 PACKETS = env_int("PACKETS", 24)
 OFFSET = float(os.environ.get("OFFSET", "0"))
 JITTER = float(os.environ.get("JITTER", "0"))
+WORST_CASE = env_int("WORST_CASE", 0)  # jitter pattern, see channel.line_from_bits
 COUNTER_WIDTH = env_int("COUNTER_WIDTH", 32)
 CORNERS = [0, (1 << 64) - 1, 0xAAAAAAAAAAAAAAAA, 0x5555555555555555]
 # Payloads whose packets hold the longest runs the format allows around
@@ -47,7 +48,8 @@ def make_line(bits, rng, offset=OFFSET, jitter=JITTER, lead=37.0, tail=400):
     cps = cycles_per_sample()
     n = int(lead + (bits.size + 2) * 16 * cps / (1 + offset)) + tail
     return channel.line_from_bits(bits, 16, n, cycles_per_sample=cps, offset=offset,
-                                  jitter=jitter, t0=lead, rng=np.random.default_rng(rng.getrandbits(32)))
+                                  jitter=jitter, t0=lead, rng=np.random.default_rng(rng.getrandbits(32)),
+                                  worst_case=WORST_CASE)
 
 
 async def drive_and_watch(dut, line):

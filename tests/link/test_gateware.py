@@ -43,14 +43,18 @@ def test_receiver_matches_model_exact_tick(sim_name, case):
                env={"CLK_HZ": EXACT_CLK_HZ, "BIT_RATE": 1_280_000})
 
 
+@pytest.mark.parametrize("worst_case", [1, -1])
 @pytest.mark.parametrize("offset,jitter", [(0.02, 1), (-0.02, 1), (0.01, 2), (-0.01, 2)])
-def test_receiver_zero_bit_errors_with_offset_and_jitter(sim_name, offset, jitter):
+def test_receiver_zero_bit_errors_with_offset_and_jitter(sim_name, offset, jitter, worst_case):
+    """Worst-case jitter: every bit boundary moved by the full jitter, so that
+    every other run is 2 jitter samples shorter, on packets with 11-bit runs."""
     payloads, run = long_run_payloads()
     assert run == 11, f"the longest run the format allows is 11 bits, search found {run}"
     d = build_rx(EXACT_CLK_HZ, 1_280_000)
     runner.run(d, "link_rx", "sim.link.rx_bench", testcase="test_offset_and_jitter_give_zero_bit_errors",
                env={"CLK_HZ": EXACT_CLK_HZ, "BIT_RATE": 1_280_000, "OFFSET": offset, "JITTER": jitter,
-                    "PACKETS": 40, "LONG_RUNS": ",".join(f"{p:x}" for p in payloads)})
+                    "PACKETS": 24, "WORST_CASE": worst_case,
+                    "LONG_RUNS": ",".join(f"{p:x}" for p in payloads)})
 
 
 def test_receiver_fractional_tick_thesis_clock(sim_name):
