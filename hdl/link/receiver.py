@@ -47,8 +47,11 @@ class Receiver(wiring.Component):
         The 16x sample tick comes from a fractional rate generator; it is
         exact when ``16 * bit_rate`` divides ``clk_hz``.
     start_tolerance : int
-        0: START must match exactly (the thesis). 1: also accept a START
-        with one wrong bit.
+        1 (default): also accept a START with one wrong bit. 0: START must
+        match exactly (the thesis). ``mlcms bench link`` measured the
+        tolerance to cut packet loss at BER 1e-3 from 2.1 % to 0.54 % with
+        no measurable rise in undetected errors; its false STARTs cost
+        only a counted drop in this receiver (``docs/link.md``).
     counter_width : int, bits
         Width of each wrapping counter in ``stats``.
 
@@ -64,7 +67,7 @@ class Receiver(wiring.Component):
         START seen, packets ok, corrected, dropped for ecc, code and crc.
     """
 
-    def __init__(self, *, clk_hz, bit_rate, start_tolerance=0, counter_width=32):
+    def __init__(self, *, clk_hz, bit_rate, start_tolerance=1, counter_width=32):
         check_clk_hz(clk_hz)
         check_bit_rate(bit_rate, clk_hz, OVERSAMPLING)
         if start_tolerance not in (0, 1) or isinstance(start_tolerance, bool):

@@ -10,7 +10,7 @@ CHUNK = 256  # packets per simulated stretch of line
 
 
 def run(*, bit_rate=1_280_000, clk_hz=24_756_000, packets=1000, ber=0.0, offset=0.0, jitter=0.0,
-        start_tolerance=0, seed=1, progress=None):
+        start_tolerance=1, seed=1, progress=None):
     """Send ``packets`` random payloads back to back and receive them.
 
     Returns a dict with ``packets, ok, corrected, dropped, undetected,

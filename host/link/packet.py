@@ -69,8 +69,18 @@ def encode_packet(payload):
 def _codes_from_bits(protected):
     """Ten 10-bit code groups per row from ``(n, 107)`` bits (``a`` as MSB)."""
     n = protected.shape[0]
-    body = protected[:, :BODY_BITS].reshape(n, 10, 10).astype(np.uint16)
-    return (body << _SHIFTS10[None, None, :]).sum(axis=2, dtype=np.uint16)
+    packed = np.zeros((n, 16), dtype=np.uint8)
+    packed[:, :13] = np.packbits(protected[:, :BODY_BITS], axis=1)
+    words = packed.view(">u8").astype(np.uint64)  # bits 0..63 and 64..127, first bit as MSB
+    hi, lo = words[:, 0], words[:, 1]
+    codes = np.empty((n, 10), dtype=np.int64)
+    mask = np.uint64(0x3FF)
+    for g in range(6):  # bits 10 g .. 10 g + 9 lie in hi
+        codes[:, g] = ((hi >> np.uint64(54 - 10 * g)) & mask).astype(np.int64)
+    codes[:, 6] = (((hi & np.uint64(0xF)) << np.uint64(6)) | (lo >> np.uint64(58))).astype(np.int64)
+    for g in range(7, 10):
+        codes[:, g] = ((lo >> np.uint64(118 - 10 * g)) & mask).astype(np.int64)
+    return codes
 
 
 def decode_packets(bits):

@@ -62,7 +62,7 @@ def find_candidates(bits, start_tolerance=0):
 class Receiver:
     """Model of ``hdl.link.receiver.Receiver`` with the same parameters."""
 
-    def __init__(self, clk_hz, bit_rate, start_tolerance=0):
+    def __init__(self, clk_hz, bit_rate, start_tolerance=1):
         if start_tolerance not in (0, 1) or isinstance(start_tolerance, bool):
             raise ValueError(f"START tolerance must be 0 or 1, not {start_tolerance!r}")
         self.clk_hz = clk_hz

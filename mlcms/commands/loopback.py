@@ -11,7 +11,8 @@ def add_arguments(p):
     p.add_argument("--ber", type=float, default=0.0, help="independent bit error rate")
     p.add_argument("--offset", type=float, default=0.0, help="transmitter clock offset, e.g. 0.01 = +1 %%")
     p.add_argument("--jitter", type=float, default=0.0, help="peak edge jitter, receiver samples")
-    p.add_argument("--start-tolerance", type=int, default=0, choices=(0, 1))
+    p.add_argument("--start-tolerance", type=int, default=1, choices=(0, 1),
+                   help="accept a START with one wrong bit (1, the default) or exact only (0, the thesis)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("--hdl", action="store_true",

@@ -14,7 +14,7 @@ from hdl.link.transmitter import Transmitter
 
 
 class LinkLoopback(wiring.Component):
-    def __init__(self, *, tx_clk_hz, rx_clk_hz, bit_rate, mode="free", start_tolerance=0):
+    def __init__(self, *, tx_clk_hz, rx_clk_hz, bit_rate, mode="free", start_tolerance=1):
         self._tx = Transmitter(clk_hz=tx_clk_hz, bit_rate=bit_rate, mode=mode)
         self._rx = Receiver(clk_hz=rx_clk_hz, bit_rate=bit_rate, start_tolerance=start_tolerance)
         super().__init__({

@@ -1,3 +1,4 @@
+# amaranth: UnusedElaboratable=no
 """The link gateware against the host models, through the generated Verilog."""
 
 import pytest
@@ -5,6 +6,7 @@ import pytest
 from hdl.link.params import THESIS_BIT_RATES, THESIS_CLK_HZ
 from hdl.link.receiver import Receiver
 from hdl.link.transmitter import Transmitter
+from mlcms import ROOT
 from mlcms.hdltools import emit, verilator_lint
 from sim import runner
 
@@ -74,7 +76,7 @@ def test_verilog_is_deterministic_and_lint_clean():
                       (lambda: Receiver(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000), "link_rx")):
         a, b = emit(make(), top), emit(make(), top)
         assert a == b
-        assert "/work" not in a and "src =" not in a
+        assert str(ROOT) not in a and "src =" not in a
         ok, out = verilator_lint(a, top)
         assert ok, out[-3000:]
 

@@ -51,7 +51,7 @@ def test_loopback_cli_rejects_bad_parameters(capsys):
 @pytest.mark.parametrize("bit_rate", THESIS_BIT_RATES)
 def test_gateware_loopback_latency_per_bit_rate(sim_name, bit_rate, tmp_path):
     top = LinkLoopback(tx_clk_hz=THESIS_CLK_HZ, rx_clk_hz=THESIS_CLK_HZ, bit_rate=bit_rate)
-    d = runner.build(f"link_loopback_{bit_rate}_{THESIS_CLK_HZ}_0",
+    d = runner.build(f"link_loopback_{bit_rate}_{THESIS_CLK_HZ}_1",
                      {"link_loopback.v": emit(top, "link_loopback")}, "link_loopback")
     out = tmp_path / "r.json"
     runner.run(d, "link_loopback", "sim.link.loopback_bench",
@@ -67,7 +67,7 @@ def test_gateware_loopback_latency_per_bit_rate(sim_name, bit_rate, tmp_path):
 
 def test_gateware_loopback_with_offset_errors_and_jitter(sim_name, tmp_path):
     top = LinkLoopback(tx_clk_hz=THESIS_CLK_HZ, rx_clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000)
-    d = runner.build(f"link_loopback_1280000_{THESIS_CLK_HZ}_0",
+    d = runner.build(f"link_loopback_1280000_{THESIS_CLK_HZ}_1",
                      {"link_loopback.v": emit(top, "link_loopback")}, "link_loopback")
     out = tmp_path / "r.json"
     runner.run(d, "link_loopback", "sim.link.loopback_bench",

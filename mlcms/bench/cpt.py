@@ -1,0 +1,46 @@
+"""``mlcms bench cpt``: the CPT figures of the thesis and the cores' iCE40 cost.
+
+Keys (as issue 4 lists them):
+
+``efficiency_250w``
+    Table 3.3 primary 1 delivering 250 W into 50 ohm from a 191 kHz square
+    wave, steady-state efficiency of the transient model (thesis: about 95 %).
+``settle_us``
+    Time until the per-period output power stays within 2 % of its final value
+    (thesis: within about 70 us).
+``deadtime_drop_v``
+    Bus voltage after a 30 ms hand-over at 57 W on 10 mF from 58 V
+    (thesis ch. 7.5.3: 58 V -> 55 V).
+``min_capacitor_f``
+    Smallest buffer capacitor that keeps the default long-stroke scenario's
+    bus above 53.1 V through its 30 ms hand-overs, even when a hand-over
+    begins at the 57.5 V lower threshold (the worst phase of the hysteresis):
+    :meth:`host.cpt.scenario.ScenarioResult.min_capacitance`.
+``ice40``
+    Yosys ``synth_ice40`` cell counts of both cores at the thesis' numbers on
+    a 24.756 MHz clock (``hdl.cpt.cores``, the same cores ``mlcms build`` emits).
+
+``--quick`` runs the scenario at a coarser bus sample (200 us instead of
+50 us); the keys are the same.
+"""
+
+
+def measure(quick):
+    from host.cpt import figures
+    from host.cpt import scenario as sc
+    from hdl.cpt.cores import CORES
+    from mlcms.hdltools import emit, ice40_stat
+
+    tr = figures.transient_250w()
+    c_min = sc.run(sc.Scenario(dt=200e-6 if quick else 50e-6)).min_capacitance()
+    ice40 = {}
+    for name, make in CORES():
+        key = name.removeprefix("cpt_")
+        ice40[key] = ice40_stat(emit(make(), name), name)
+    return {
+        "efficiency_250w": round(tr["efficiency"], 5),
+        "settle_us": round(tr["settle_us"], 2),
+        "deadtime_drop_v": round(figures.ch_7_5_3_drop(), 4),
+        "min_capacitor_f": float(f"{c_min:.4g}"),
+        "ice40": ice40,
+    }

@@ -1,0 +1,135 @@
+"""``mlcms bench motion``: figures of the motion cores.
+
+- Sine accuracy of the commutator over all ``2**20`` angles at full amplitude,
+  from its bit-exact model (the cocotb benches check the Verilog against the
+  model), against float math.
+- Commutation rate and latency at the thesis clock (24.756 MHz); the angle lag
+  at the highest count rate the decoder takes, measured on the Verilog
+  (cocotb, count ramp), for the rotary motor (157 080 counts/rev, 9 pole pairs
+  assumed: the shortest electrical period, so the largest lag in degrees).
+- The decoder's maximum count rate: the highest constant speed at which the
+  Verilog (cocotb) counts exactly with no error, over random edge phases,
+  swept; next to the documented formula.
+- DAC update rate of all six setpoints, LDAC to LDAC on the Verilog; iCE40 UP5K resources per core
+  (Yosys ``synth_ice40 -dsp``).
+"""
+
+import json
+import tempfile
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+CLK_HZ = 24_756_000
+FILTER_LENGTH = 4
+ROTARY = Fraction(157080, 9)
+
+
+def sine_error():
+    from host.motion.commutator import CommutatorModel
+
+    m = CommutatorModel(ROTARY)
+    theta = np.arange(1 << 20)
+    err = m.setpoint(theta, 32767) - 32767 * np.sin(2 * np.pi * theta / (1 << 20))
+    return float(np.abs(err).max()), float(np.sqrt(np.mean(err ** 2)))
+
+
+def max_count_rate(quick):
+    """Sweep constant speed on the decoder's Verilog until a count is lost or an error flagged."""
+    from hdl.motion.quadrature import QuadratureDecoder
+    from mlcms.hdltools import emit
+    from sim import runner
+
+    core = QuadratureDecoder(filter_length=FILTER_LENGTH)
+    build = runner.build("quadrature", {"quadrature.v": emit(core, "quadrature")}, "quadrature")
+    rates = np.linspace(0.30, 0.70, 21 if quick else 81)        # counts per clock cycle
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "sweep.json"
+        runner.run(build, "quadrature", "sim.motion.test_quadrature", testcase="count_rate_sweep",
+                   env={"FILTER_LENGTH": FILTER_LENGTH, "OUT": out, "PHASES": 2 if quick else 6,
+                        "RATES": ",".join(f"{r:.6f}" for r in rates)})
+        return json.loads(out.read_text())["max_rate"] * CLK_HZ
+
+
+def lag(cpp, rate, updates):
+    from hdl.motion.commutator import Commutator
+    from mlcms.hdltools import emit
+    from sim import runner
+
+    core = Commutator(cpp)
+    timing = (core.cycles_per_update, core.latency_cycles)
+    build = runner.build("commutator", {"commutator.v": emit(core, "commutator")}, "commutator")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "lag.json"
+        runner.run(build, "commutator", "sim.motion.test_commutator", testcase="angle_lag_at_speed",
+                   env={"CPP_NUM": cpp.numerator, "CPP_DEN": cpp.denominator, "RATE": rate,
+                        "OUT": out, "LAG_UPDATES": updates, "CYCLES_PER_UPDATE": timing[0]})
+        return json.loads(out.read_text()), timing
+
+
+def dac_cycles():
+    """Clock cycles between LDAC pulses of the DAC interface's Verilog (two AD5754R models)."""
+    from hdl.motion.dac import AD5754RInterface
+    from host.motion.dac import AD5754RInterfaceModel
+    from mlcms.hdltools import emit
+    from sim import runner
+
+    build = runner.build("dac", {"dac.v": emit(AD5754RInterface(sclk_half_period=1), "dac")}, "dac")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "dac.json"
+        runner.run(build, "dac", "sim.motion.test_dac", env={"HALF": 1, "OUT": out})
+        seen = json.loads(out.read_text())["cycles_per_update"]
+    expected = AD5754RInterfaceModel(sclk_half_period=1).cycles_per_update
+    if seen != [expected]:
+        raise RuntimeError(f"DAC loop measured {seen} cycles, model says {expected}")
+    return seen[0]
+
+
+def resources():
+    from hdl.motion.adc import AD7476AInterface
+    from hdl.motion.commutator import Commutator
+    from hdl.motion.dac import AD5754RInterface
+    from hdl.motion.quadrature import QuadratureDecoder
+    from mlcms.hdltools import emit, ice40_stat
+
+    cores = {
+        "quadrature": QuadratureDecoder(filter_length=FILTER_LENGTH),
+        "commutator": Commutator(ROTARY),
+        "dac": AD5754RInterface(sclk_half_period=1),
+        "adc": AD7476AInterface(sample_period=250),
+    }
+    out = {}
+    for name, core in cores.items():
+        stat = ice40_stat(emit(core, name), name)
+        out[name] = {"luts": stat["lut4"], "dsp": stat["dsp"], "ram": stat["ram"]}
+    return out
+
+
+def measure(quick):
+    from hdl.motion.quadrature import QuadratureDecoder
+
+    err_max, err_rms = sine_error()
+    # the speed of the lag measurement: the decoder's documented maximum count rate
+    top_rate = QuadratureDecoder.max_count_rate(CLK_HZ, FILTER_LENGTH)
+    rate_per_cycle = top_rate / CLK_HZ
+    lag_rot, (cycles, latency) = lag(ROTARY, rate_per_cycle, 12 if quick else 60)
+    measured = max_count_rate(quick)
+    return {
+        "sine_error_lsb_max": err_max,
+        "sine_error_lsb_rms": err_rms,
+        "commutation_rate_hz": CLK_HZ / measured_cycles(lag_rot, cycles),
+        "commutation_latency_cycles": latency,
+        "angle_lag_deg_at_max_speed": lag_rot["lag_deg_max"],
+        "max_count_rate_hz": measured,
+        "dac_update_rate_hz": CLK_HZ / dac_cycles(),
+        "ice40": resources(),
+    }
+
+
+def measured_cycles(lag_result, expected):
+    """The loop length the Verilog showed (the cocotb run measured it), cycles."""
+    seen = lag_result["cycles_per_update_measured"]
+    if seen != [expected]:
+        raise RuntimeError(f"commutator loop measured {seen} cycles, model says {expected}")
+    return seen[0]
