@@ -1,0 +1,1 @@
+"""Bit-exact Python models of the motion cores (``hdl/motion``), independent of the gateware."""

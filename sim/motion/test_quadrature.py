@@ -1,0 +1,125 @@
+"""cocotb bench: the quadrature decoder's Verilog against the model and the motion.
+
+Parameters through the environment: ``FILTER_LENGTH``, ``SCENARIO`` (see
+:func:`sim.motion.encoder.scenario`), ``SEED``, ``CYCLES``.
+"""
+
+import os
+
+import cocotb
+from cocotb.clock import Clock
+from cocotb.triggers import ClockCycles, FallingEdge
+
+from host.motion.quadrature import QuadratureDecoderModel
+from sim.motion.encoder import scenario
+
+MASK = (1 << 20) - 1
+
+
+async def reset(dut):
+    for name in ("a", "b", "index", "arm"):
+        getattr(dut, name).value = 0
+    Clock(dut.clk, 10, unit="ns").start()
+    dut.rst.value = 1
+    await ClockCycles(dut.clk, 3)
+    await FallingEdge(dut.clk)
+    dut.rst.value = 0
+
+
+def outputs(dut):
+    return (int(dut.count.value), int(dut.errors.value), int(dut.armed.value), int(dut.homed.value))
+
+
+async def drive_and_compare(dut, stim, model):
+    """Drive one sample per cycle; after every edge, compare with the model."""
+    a, b, index, arm = stim["a"], stim["b"], stim["index"], stim["arm"]
+    expected = model.outputs()
+    for k in range(len(a)):
+        got = outputs(dut)
+        assert got == expected, f"cycle {k}: gateware {got} != model {expected}"
+        dut.a.value, dut.b.value = int(a[k]), int(b[k])
+        dut.index.value, dut.arm.value = int(index[k]), int(arm[k])
+        expected = model.step(a[k], b[k], index[k], arm[k])
+        await FallingEdge(dut.clk)
+    # let the pipeline drain with the lines held
+    for _ in range(20):
+        assert outputs(dut) == expected
+        dut.arm.value = 0
+        expected = model.step(a[-1], b[-1], index[-1], 0)
+        await FallingEdge(dut.clk)
+    return outputs(dut)
+
+
+@cocotb.test()
+async def encoder_bench(dut):
+    length = int(os.environ["FILTER_LENGTH"])
+    name = os.environ["SCENARIO"]
+    stim = scenario(name, length, n=int(os.environ.get("CYCLES", "12000")),
+                    seed=int(os.environ.get("SEED", "1")))
+    await reset(dut)
+    count, errors, armed, homed = await drive_and_compare(
+        dut, stim, QuadratureDecoderModel(filter_length=length))
+    # independent of the model: what the motion itself says
+    origin = stim["home"] if stim["home"] is not None else stim["start"]
+    true = (stim["end"] - origin - 2 * len(stim["jumps"])) & MASK
+    if name == "over_rate":
+        assert count != true or errors > 0, "counted correctly above the maximum count rate"
+        return
+    assert errors == len(stim["jumps"]), f"{errors} errors, {len(stim['jumps'])} illegal jumps injected"
+    assert count == true, f"count {count}, motion says {true}"
+    assert homed == (stim["home"] is not None)
+    if name == "motion":
+        assert homed, "scenario has an index pulse after arm; expected homed"
+
+
+@cocotb.test()
+async def count_rate_sweep(dut):
+    """Constant speed at each of ``RATES`` (counts/cycle, rising): the highest counted exactly.
+
+    Each rate runs ``PHASES`` times from reset with a random edge phase; a
+    rate passes when every run ends with the count equal to the motion's and
+    no error. Writes ``{"rates": [...], "passed": [...], "max_rate": r}`` to ``OUT``.
+    """
+    import json
+
+    import numpy as np
+
+    from sim.motion.encoder import lines, state_position
+
+    length = int(os.environ["FILTER_LENGTH"])
+    rates = [float(r) for r in os.environ["RATES"].split(",")]
+    phases = int(os.environ.get("PHASES", "3"))
+    rng = np.random.default_rng(9)
+    await reset(dut)
+    passed = []
+    for rate in rates:
+        ok = True
+        for _ in range(phases):
+            n = 1500
+            v = np.full(n, rate)
+            v[-60:] = 0.0
+            x = rng.uniform(0, 1) + np.cumsum(v)
+            a, b = lines(x, rng, skew=(0.0, 0.0), noise=0.0)
+            dut.a.value, dut.b.value = int(a[0]), int(b[0])
+            dut.rst.value = 1
+            await ClockCycles(dut.clk, 2)
+            await FallingEdge(dut.clk)
+            dut.rst.value = 0
+            for k in range(n):
+                dut.a.value, dut.b.value = int(a[k]), int(b[k])
+                await FallingEdge(dut.clk)
+            moved = (state_position(int(a[-1]), int(b[-1]), x[-1])
+                     - state_position(int(a[0]), int(b[0]), x[0])) & MASK
+            if int(dut.errors.value) or int(dut.count.value) != moved:
+                ok = False
+                break
+        passed.append(ok)
+        if not ok:
+            break
+    good = [r for r, ok in zip(rates, passed) if ok]
+    result = {"rates": rates[:len(passed)], "passed": passed, "max_rate": max(good) if good else 0.0,
+              "filter_length": length}
+    dut._log.info("count rate sweep: %s", result["max_rate"])
+    if os.environ.get("OUT"):
+        with open(os.environ["OUT"], "w") as f:
+            json.dump(result, f)
