@@ -7,7 +7,7 @@ written at the end of cycle ``c`` shows its new value during cycle ``c + 1``.
 import os
 
 from cocotb.clock import Clock
-from cocotb.triggers import RisingEdge, Timer
+from cocotb.triggers import ReadOnly, RisingEdge, Timer
 from cocotb.utils import get_sim_time
 
 PERIOD_NS = 10
@@ -50,13 +50,19 @@ async def record_edges(bench, signal, out):
     """Append ``(cycle, new value)`` for every change of ``signal``."""
     while True:
         await signal.value_change
+        await ReadOnly()
         out.append((bench.now_cycle(), int(signal.value)))
 
 
 async def record_rising(bench, signal, out):
+    """Append the cycle of each rising edge of ``signal`` that is still high
+    once the time step settles (event-driven simulators show combinational
+    glitches as edges)."""
     while True:
         await RisingEdge(signal)
-        out.append(bench.now_cycle())
+        await ReadOnly()
+        if int(signal.value):
+            out.append(bench.now_cycle())
 
 
 def line_edges(line, upto=None):

@@ -18,7 +18,7 @@ import random
 
 import cocotb
 from cocotb.clock import Clock
-from cocotb.triggers import RisingEdge, Timer
+from cocotb.triggers import ReadOnly, RisingEdge, Timer
 from cocotb.utils import get_sim_time
 
 from host.link.timing import nth_strobe
@@ -77,6 +77,7 @@ async def test_loopback(dut):
     async def watch_tx():
         while True:
             await dut.tx.value_change
+            await ReadOnly()
             state["tx"] = int(dut.tx.value)
             emit(get_sim_time("ps"))
 
@@ -110,6 +111,9 @@ async def test_loopback(dut):
         i = 0
         while True:
             await RisingEdge(dut.latch)
+            await ReadOnly()
+            if not int(dut.latch.value):  # a combinational glitch, not a latch
+                continue
             latches.append(get_sim_time("ps"))
             i += 1
             await RisingEdge(dut.tx_clk)
@@ -119,6 +123,7 @@ async def test_loopback(dut):
     async def watch_packets():
         while True:
             await RisingEdge(dut.packet__valid)
+            await ReadOnly()
             received.append((get_sim_time("ps"), int(dut.packet__payload.value),
                              int(dut.packet__corrected.value)))
 

@@ -62,11 +62,13 @@ async def drive_and_watch(dut, line):
     async def watch_bits():
         while True:
             await cocotb.triggers.RisingEdge(dut.bit__valid)
+            await cocotb.triggers.ReadOnly()  # every register of this edge has settled
             bits.append((b.now_cycle(), int(dut.bit__data.value)))
 
     async def watch_packets():
         while True:
             await cocotb.triggers.RisingEdge(dut.packet__valid)
+            await cocotb.triggers.ReadOnly()
             packets.append((b.now_cycle(), int(dut.packet__payload.value),
                             int(dut.packet__corrected.value)))
 
