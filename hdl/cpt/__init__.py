@@ -1,0 +1,2 @@
+"""Contactless power transfer gateware: buffer controller (platform) and
+primary selector (ground). Models: :mod:`host.cpt`."""

@@ -1,0 +1,182 @@
+"""DC-bus buffer controller of the platform (thesis ch. 3.4, 7.5.1).
+
+Reads the bus voltage as raw ADC codes from a stream (the SPI ADC core of the
+motion subsystem, connected in firmware), keeps the bus between two thresholds
+by shorting the secondary coil, and fails safe. The behaviour, the code
+thresholds and the fault latching are specified in ``host/cpt/buffer.py``,
+whose model this core matches cycle for cycle (``sim/cpt/buffer_bench.py``).
+"""
+
+import math
+
+from amaranth.hdl import Module, Signal, unsigned
+from amaranth.lib import stream, wiring
+from amaranth.lib.wiring import In, Out
+
+__all__ = ["BufferController"]
+
+
+def _is_int(v):
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_num(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _codes(adc_bits, vref, divider, v_low, v_high, v_over, v_min, v_max):
+    scale = divider / vref * (1 << adc_bits)
+    return {
+        "low": math.floor(v_low * scale + 1e-9),
+        "high": math.ceil(v_high * scale - 1e-9),
+        "over": math.ceil(v_over * scale - 1e-9),
+        "min": math.ceil(v_min * scale - 1e-9),
+        "max": math.floor(v_max * scale + 1e-9),
+    }
+
+
+class BufferController(wiring.Component):
+    """Hysteresis on the DC bus with minimum on/off times and a fail-safe latch.
+
+    Parameters
+    ----------
+    adc_bits : int
+        ADC word width.
+    vref : float, V
+        ADC reference voltage.
+    divider : float
+        Bus divider ratio (ADC volts per bus volt).
+    v_low, v_high : float, V
+        Release / short thresholds (57.5 V, 58.5 V in the thesis).
+    v_over : float, V
+        Absolute over-voltage limit.
+    v_min, v_max : float, V
+        Window of plausible bus voltages.
+    min_on, min_off : int, cycles
+        Minimum time the switch stays on (secondary shorted) / off.
+    timeout : int, cycles
+        Cycles without an ADC word after which the ADC is declared silent.
+    error_bits : int
+        Width of the saturating count of out-of-window words.
+
+    Attributes
+    ----------
+    adc : In(stream.Signature(unsigned(adc_bits)))
+        Raw ADC codes; ``ready`` is always high.
+    clear : In(1)
+        Release latched faults.
+    shorted : Out(1)
+        AC switch on: secondary shorted, nothing received.
+    fault, fault_over, fault_range, fault_timeout : Out(1)
+        Latched fault and its causes.
+    errors : Out(error_bits)
+        Out-of-window ADC words seen (saturating).
+    codes : dict
+        The integer thresholds the core compares with.
+
+    Raises
+    ------
+    ValueError
+        On a bad parameter (messages as in ``host.cpt.buffer``).
+    """
+
+    def __init__(self, adc_bits=12, vref=2.5, divider=1 / 30, v_low=57.5, v_high=58.5,
+                 v_over=61.0, v_min=10.0, v_max=70.0, min_on=16, min_off=16, timeout=1024,
+                 error_bits=16):
+        if not _is_int(adc_bits) or not 4 <= adc_bits <= 24:
+            raise ValueError(f"ADC width must be an integer from 4 to 24, not {adc_bits!r}")
+        if not _is_num(vref) or vref <= 0:
+            raise ValueError(f"ADC reference must be a positive number of volts, not {vref!r}")
+        if not _is_num(divider) or not 0 < divider <= 1:
+            raise ValueError(f"Divider ratio must be a number in (0, 1], not {divider!r}")
+        for name, v in (("Lower threshold", v_low), ("Upper threshold", v_high),
+                        ("Over-voltage limit", v_over), ("Window minimum", v_min),
+                        ("Window maximum", v_max)):
+            if not _is_num(v) or v < 0:
+                raise ValueError(f"{name} must be a non-negative number of volts, not {v!r}")
+        if not v_min < v_low < v_high < v_over <= v_max:
+            raise ValueError(f"Voltages must satisfy v_min < v_low < v_high < v_over <= v_max, not "
+                             f"{v_min!r} < {v_low!r} < {v_high!r} < {v_over!r} <= {v_max!r}")
+        full_scale = vref / divider
+        if v_max >= full_scale:
+            raise ValueError(f"Window maximum must be below the ADC full scale of {full_scale:.4g} V, "
+                             f"not {v_max!r}")
+        for name, v in (("Minimum on time", min_on), ("Minimum off time", min_off),
+                        ("Timeout", timeout)):
+            if not _is_int(v) or v < 1:
+                raise ValueError(f"{name} must be a positive integer (cycles), not {v!r}")
+        if not _is_int(error_bits) or not 1 <= error_bits <= 32:
+            raise ValueError(f"Error counter width must be an integer from 1 to 32, not {error_bits!r}")
+        codes = _codes(adc_bits, vref, divider, v_low, v_high, v_over, v_min, v_max)
+        self.adc_bits = adc_bits
+        self.codes = codes
+        self.min_on = min_on
+        self.min_off = min_off
+        self.timeout = timeout
+        self.error_bits = error_bits
+        super().__init__({
+            "adc": In(stream.Signature(unsigned(adc_bits))),
+            "clear": In(1),
+            "shorted": Out(1, init=1),
+            "fault": Out(1),
+            "fault_over": Out(1),
+            "fault_range": Out(1),
+            "fault_timeout": Out(1),
+            "errors": Out(error_bits),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        c = self.codes
+        code = self.adc.payload
+        valid = self.adc.valid
+        m.d.comb += self.adc.ready.eq(1)
+
+        # Reset starts a full minimum-on hold, as if the switch had just closed.
+        hold = Signal(range(max(self.min_on, self.min_off)), init=self.min_on - 1)
+        watchdog = Signal(range(self.timeout))
+
+        timed_out = Signal()
+        with m.If(valid):
+            m.d.sync += watchdog.eq(0)
+        with m.Elif(watchdog == self.timeout - 1):
+            m.d.comb += timed_out.eq(1)
+        with m.Else():
+            m.d.sync += watchdog.eq(watchdog + 1)
+
+        out_of_window = Signal()
+        over = Signal()
+        want_short = Signal()
+        want_release = Signal()
+        m.d.comb += [
+            out_of_window.eq(valid & ((code < c["min"]) | (code > c["max"]))),
+            over.eq(valid & ~out_of_window & (code >= c["over"])),
+            want_short.eq(valid & ~out_of_window & ~over & ~self.shorted
+                          & (code >= c["high"]) & (hold == 0)),
+            want_release.eq(valid & ~out_of_window & ~over & self.shorted
+                            & (code <= c["low"]) & (hold == 0)),
+        ]
+
+        with m.If(out_of_window & (self.errors != (1 << self.error_bits) - 1)):
+            m.d.sync += self.errors.eq(self.errors + 1)
+
+        # Latched causes: a trip in the same cycle as ``clear`` wins.
+        for bit, trip in ((self.fault_over, over), (self.fault_range, out_of_window),
+                          (self.fault_timeout, timed_out)):
+            m.d.sync += bit.eq((bit & ~self.clear) | trip)
+        latched = Signal()
+        m.d.comb += latched.eq((self.fault_over | self.fault_range | self.fault_timeout)
+                               & ~self.clear)
+        m.d.comb += self.fault.eq(self.fault_over | self.fault_range | self.fault_timeout)
+
+        with m.If(hold != 0):
+            m.d.sync += hold.eq(hold - 1)
+        with m.If(over | out_of_window | timed_out):
+            m.d.sync += [self.shorted.eq(1), hold.eq(self.min_on - 1)]
+        with m.Elif(latched):
+            m.d.sync += self.shorted.eq(1)
+        with m.Elif(want_short):
+            m.d.sync += [self.shorted.eq(1), hold.eq(self.min_on - 1)]
+        with m.Elif(want_release):
+            m.d.sync += [self.shorted.eq(0), hold.eq(self.min_off - 1)]
+        return m

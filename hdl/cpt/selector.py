@@ -1,0 +1,191 @@
+"""Primary-coil selector on the ground (thesis ch. 3.3.1, 7.5.3).
+
+From the platform position it picks the one primary that feeds the secondary
+and hands over to the next with a dead zone in position and a dead time
+between one enable falling and the next rising. The position word, the layout,
+the hand-over sequence and the reset behaviour are specified in
+``host/cpt/selector.py``, whose model this core matches cycle for cycle
+(``sim/cpt/selector_bench.py``).
+
+Break before make holds by construction: the enables decode a single index
+register gated by one state (``ON``), and ``ON`` is only entered from
+``MAKE``, which is only entered after a full ``BREAK`` + ``GAP`` (or from
+``IDLE``, itself only reached through ``GAP``).
+"""
+
+from amaranth.hdl import Module, Signal, signed
+from amaranth.lib import data, enum, stream, wiring
+from amaranth.lib.wiring import In, Out
+
+__all__ = ["PrimarySelector", "position_layout"]
+
+
+def _is_int(v):
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def position_layout(position_bits):
+    """Payload of the position stream: ``x`` and ``y``, signed, in position LSB."""
+    return data.StructLayout({"x": signed(position_bits), "y": signed(position_bits)})
+
+
+class _State(enum.Enum, shape=3):
+    IDLE = 0
+    MAKE = 1
+    ON = 2
+    BREAK = 3
+    GAP = 4
+
+
+class PrimarySelector(wiring.Component):
+    """One enable and one mode per primary, break before make.
+
+    Parameters
+    ----------
+    layout : sequence of (x_lo, x_hi, y_lo, y_hi), position LSB
+        Half-open rectangle of platform positions served by each primary.
+    dead_zone : int, position LSB
+        Hysteresis band width around each rectangle's edge (even).
+    dead_time : int, cycles
+        Minimum time from one enable falling to the next rising
+        (at least ``2 * mode_lead + 1``).
+    mode_lead : int, cycles
+        Time by which a coil's mode leads its enable and lags it.
+    position_bits : int
+        Width of each position coordinate.
+
+    Attributes
+    ----------
+    position : In(stream.Signature(position_layout(position_bits)))
+        Platform position words from the controller; ``ready`` is always high
+        (a word is taken on every ``valid``).
+    enable : Out(len(layout))
+        Square-wave source enable per primary (one-hot or zero).
+    mode : Out(len(layout))
+        Per coil: 1 = power transfer (connected to the square-wave source),
+        0 = actuator (connected to its current amplifier).
+    busy : Out(1)
+        A hand-over (``BREAK``, ``GAP`` or ``MAKE``) is in progress.
+
+    Raises
+    ------
+    TypeError, ValueError
+        On a bad parameter (messages as in ``host.cpt.selector``).
+    """
+
+    def __init__(self, layout, dead_zone, dead_time, mode_lead=1, position_bits=20):
+        if not _is_int(position_bits) or not 2 <= position_bits <= 32:
+            raise ValueError(f"Position width must be an integer from 2 to 32, not {position_bits!r}")
+        if not isinstance(layout, (tuple, list)) or len(layout) == 0:
+            raise TypeError(f"Coil layout must be a non-empty sequence of rectangles, not {layout!r}")
+        lo, hi = -(1 << (position_bits - 1)), (1 << (position_bits - 1)) - 1
+        rects = []
+        for rect in layout:
+            if not isinstance(rect, (tuple, list)) or len(rect) != 4 \
+                    or not all(_is_int(v) for v in rect):
+                raise TypeError(f"Coil rectangle must be 4 integers (x_lo, x_hi, y_lo, y_hi), "
+                                f"not {rect!r}")
+            x0, x1, y0, y1 = rect
+            if not (x0 < x1 and y0 < y1):
+                raise ValueError(f"Coil rectangle must have x_lo < x_hi and y_lo < y_hi, not {rect!r}")
+            if not all(lo <= v <= hi + 1 for v in rect):
+                raise ValueError(f"Coil rectangle must lie within the {position_bits}-bit position "
+                                 f"range, not {rect!r}")
+            rects.append(tuple(rect))
+        for i, a in enumerate(rects):
+            for b in rects[i + 1:]:
+                if a[0] < b[1] and b[0] < a[1] and a[2] < b[3] and b[2] < a[3]:
+                    raise ValueError(f"Coil rectangles must not overlap, not {a!r} and {b!r}")
+        if not _is_int(dead_zone) or dead_zone < 0 or dead_zone % 2:
+            raise ValueError(f"Dead zone must be a non-negative even integer (position LSB), "
+                             f"not {dead_zone!r}")
+        if not _is_int(mode_lead) or mode_lead < 1:
+            raise ValueError(f"Mode lead must be a positive integer (cycles), not {mode_lead!r}")
+        if not _is_int(dead_time) or dead_time < 2 * mode_lead + 1:
+            raise ValueError(f"Dead time must be an integer of at least 2 * mode_lead + 1 = "
+                             f"{2 * mode_lead + 1} cycles, not {dead_time!r}")
+        self.layout = tuple(rects)
+        self.dead_zone = dead_zone
+        self.dead_time = dead_time
+        self.mode_lead = mode_lead
+        self.position_bits = position_bits
+        n = len(rects)
+        super().__init__({
+            "position": In(stream.Signature(position_layout(position_bits))),
+            "enable": Out(n),
+            "mode": Out(n),
+            "busy": Out(1),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        n = len(self.layout)
+        h = self.dead_zone // 2
+        gap = self.dead_time - 2 * self.mode_lead
+
+        m.d.comb += self.position.ready.eq(1)
+        x = Signal(signed(self.position_bits))
+        y = Signal(signed(self.position_bits))
+        with m.If(self.position.valid):
+            m.d.sync += [x.eq(self.position.payload.x), y.eq(self.position.payload.y)]
+
+        inside = Signal(n)
+        grown = Signal(n)
+        for i, (x0, x1, y0, y1) in enumerate(self.layout):
+            m.d.comb += [
+                inside[i].eq((x >= x0) & (x < x1) & (y >= y0) & (y < y1)),
+                grown[i].eq((x >= x0 - h) & (x < x1 + h) & (y >= y0 - h) & (y < y1 + h)),
+            ]
+
+        # Lowest-index rectangle holding the position (rectangles do not
+        # overlap, so at most one bit of ``inside`` is set anyway).
+        hit = Signal()
+        pick = Signal(range(n))
+        for i in reversed(range(n)):
+            with m.If(inside[i]):
+                m.d.comb += [hit.eq(1), pick.eq(i)]
+
+        coil = Signal(range(n))
+        coil_grown = Signal()
+        m.d.comb += coil_grown.eq(grown.bit_select(coil, 1))
+        onehot = Signal(n)
+        for i in range(n):
+            m.d.comb += onehot[i].eq(coil == i)
+
+        state = Signal(_State, init=_State.GAP)
+        timer = Signal(range(self.dead_time), init=self.dead_time - self.mode_lead - 1)
+
+        def make(m):
+            with m.If(hit):
+                m.d.sync += [state.eq(_State.MAKE), timer.eq(self.mode_lead - 1), coil.eq(pick)]
+                for i in range(n):
+                    m.d.sync += self.mode[i].eq(pick == i)
+            with m.Else():
+                m.d.sync += state.eq(_State.IDLE)
+
+        with m.Switch(state):
+            with m.Case(_State.ON):
+                with m.If(~coil_grown):
+                    m.d.sync += [state.eq(_State.BREAK), timer.eq(self.mode_lead - 1),
+                                 self.enable.eq(0)]
+            with m.Case(_State.BREAK):
+                with m.If(timer == 0):
+                    m.d.sync += [state.eq(_State.GAP), timer.eq(gap - 1), self.mode.eq(0)]
+                with m.Else():
+                    m.d.sync += timer.eq(timer - 1)
+            with m.Case(_State.GAP):
+                with m.If(timer == 0):
+                    make(m)
+                with m.Else():
+                    m.d.sync += timer.eq(timer - 1)
+            with m.Case(_State.IDLE):
+                make(m)
+            with m.Case(_State.MAKE):
+                with m.If(timer == 0):
+                    m.d.sync += [state.eq(_State.ON), self.enable.eq(onehot)]
+                with m.Else():
+                    m.d.sync += timer.eq(timer - 1)
+
+        m.d.comb += self.busy.eq((state == _State.BREAK) | (state == _State.GAP)
+                                 | (state == _State.MAKE))
+        return m

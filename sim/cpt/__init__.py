@@ -1,0 +1,1 @@
+"""cocotb benches of the CPT cores against their host models."""

@@ -1,0 +1,92 @@
+"""The CPT cores: parameter checks, lint, and the cocotb benches on their Verilog."""
+
+import json
+
+import pytest
+
+from hdl.cpt.buffer import BufferController
+from hdl.cpt.selector import PrimarySelector
+from host.cpt import selector as selector_model
+from mlcms.hdltools import emit, verilator_lint
+
+# Small-but-real sizes: short times so that random runs see many events.
+BUFFER = dict(adc_bits=12, vref=2.5, divider=1 / 30, v_low=57.5, v_high=58.5, v_over=61.0,
+              v_min=10.0, v_max=70.0, min_on=6, min_off=9, timeout=60, error_bits=8)
+SELECTOR = dict(layout=selector_model.thesis_layout(lsb=1e-4), dead_zone=10, dead_time=13,
+                mode_lead=3, position_bits=16)
+# The smallest legal timings, where counters shrink to zero width.
+BUFFER_MINIMAL = dict(BUFFER, min_on=1, min_off=1, timeout=1, error_bits=1)
+SELECTOR_MINIMAL = dict(layout=((-5, 5, -5, 5), (5, 15, -5, 5), (-5, 5, 5, 15)), dead_zone=0,
+                        dead_time=3, mode_lead=1, position_bits=6)
+
+
+def _build(core, name):
+    from sim import runner
+
+    return runner.build(name, {f"{name}.v": emit(core, name)}, name)
+
+
+def _run(build_dir, top, module, test, params, **env):
+    from sim import runner
+
+    return runner.run(build_dir, top, module, testcase=test,
+                      env={"CPT_PARAMS": json.dumps(params), **env})
+
+
+@pytest.fixture(scope="module")
+def buffer_build(sim_name):
+    return _build(BufferController(**BUFFER), "cpt_buffer")
+
+
+@pytest.fixture(scope="module")
+def selector_build(sim_name):
+    return _build(PrimarySelector(**SELECTOR), "cpt_selector")
+
+
+@pytest.mark.parametrize("test", [
+    "random_bus_matches_model",
+    "thresholds_and_minimum_times_hold",
+    "silent_adc_trips_the_watchdog_on_the_exact_cycle",
+    "over_voltage_and_garbage_words_fail_safe_and_are_counted",
+    "chatter_is_limited_by_the_minimum_times",
+])
+def test_buffer_controller_matches_model_cycle_for_cycle(buffer_build, test):
+    _run(buffer_build, "cpt_buffer", "sim.cpt.buffer_bench", test, BUFFER, CYCLES=15000)
+
+
+@pytest.mark.parametrize("test", [
+    "random_trajectories_match_model_and_break_before_make",
+    "handover_happens_at_the_dead_zone_edges",
+])
+def test_primary_selector_matches_model_cycle_for_cycle(selector_build, test):
+    _run(selector_build, "cpt_selector", "sim.cpt.selector_bench", test, SELECTOR, CYCLES=15000)
+
+
+def test_buffer_controller_with_minimal_timings_matches_model(sim_name):
+    build = _build(BufferController(**BUFFER_MINIMAL), "cpt_buffer_min")
+    # A one-cycle watchdog needs a word on every cycle outside the silences.
+    _run(build, "cpt_buffer_min", "sim.cpt.buffer_bench", "random_bus_matches_model", BUFFER_MINIMAL,
+         CYCLES=15000, VALID_RATE=1.0)
+
+
+def test_primary_selector_with_minimal_timings_matches_model(sim_name):
+    build = _build(PrimarySelector(**SELECTOR_MINIMAL), "cpt_selector_min")
+    _run(build, "cpt_selector_min", "sim.cpt.selector_bench",
+         "random_trajectories_match_model_and_break_before_make", SELECTOR_MINIMAL, CYCLES=5000)
+
+
+def test_thesis_cores_emit_lint_clean_verilog():
+    from hdl.cpt.cores import CORES
+
+    names = []
+    for name, make in CORES():
+        ok, out = verilator_lint(emit(make(), name), name)
+        assert ok, out
+        names.append(name)
+    assert names == ["cpt_buffer_controller", "cpt_primary_selector"]
+
+
+def test_gateware_thesis_layout_is_the_host_models_layout():
+    from hdl.cpt.cores import thesis_layout
+
+    assert thesis_layout() == selector_model.thesis_layout()
