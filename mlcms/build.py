@@ -26,7 +26,7 @@ def link_cores():
 def cores():
     """``(name, factory)`` of every core the build emits."""
     yield from link_cores()
-    # Other subsystems register here as they land (motion, cpt).
+    # Each subsystem lists its cores at the prototype's numbers.
     for module in ("hdl.motion.cores", "hdl.cpt.cores"):
         try:
             mod = __import__(module, fromlist=["CORES"])
@@ -68,9 +68,10 @@ def build_all(out=None):
     summary = {"cores": rows, "loopback": lb, "verilog": str(vdir)}
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
 
-    print(f"{'core':<22}{'lint':<8}{'LUT4':>7}{'FF':>7}{'carry':>7}{'BRAM':>6}{'DSP':>5}")
+    w = max(len(r["core"]) for r in rows) + 2
+    print(f"{'core':<{w}}{'lint':<8}{'LUT4':>7}{'FF':>7}{'carry':>7}{'BRAM':>6}{'DSP':>5}   (iCE40 UP5K: 5280 LUT4, 30 BRAM, 8 DSP)")
     for r in rows:
-        print(f"{r['core']:<22}{r['lint']:<8}{r['lut4']:>7}{r['ff']:>7}{r['carry']:>7}{r['ram']:>6}{r['dsp']:>5}")
+        print(f"{r['core']:<{w}}{r['lint']:<8}{r['lut4']:>7}{r['ff']:>7}{r['carry']:>7}{r['ram']:>6}{r['dsp']:>5}")
     print(f"loopback: {lb['packets']} packets at {lb['bit_rate'] / 1e6:.3f} Mbit/s, "
           f"{lb['ok'] + lb['corrected']} received ({lb['corrected']} corrected), {lb['dropped']} dropped, "
           f"{lb['undetected']} undetected, latency {lb['latency_us_mean']:.1f} us mean")
