@@ -184,8 +184,11 @@ def measure(quick):
         out["dcr_tolerance"]["thesis_clock"][str(rate)] = {
             f"jitter_{j}": _dcr_tolerance(CLK, rate, j, pk, offsets) for j in (0, 1, 2)}
 
+    # docs/link.md: with offset > 0 meaning the transmitter is fast (bits
+    # shorter), an 11-bit run is counted right for
+    # -(8 - 2j) / 176 < offset <= (7 - 2j) / 176 (the spec rounds 7 to 6).
     out["dcr_tolerance_theory"] = {
-        f"jitter_{j}": {"plus": (8 - 2 * j) / 176, "minus": -(6 - 2 * j) / 176} for j in (0, 1, 2, 3)}
+        f"jitter_{j}": {"plus": (7 - 2 * j) / 176, "minus": -(8 - 2 * j) / 176} for j in (0, 1, 2, 3)}
     tx = ice40_stat(emit(Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000), "link_tx"), "link_tx")
     rx = ice40_stat(emit(Receiver(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000), "link_rx"), "link_rx")
     out["ice40_lc"] = {"tx": tx["lut4"], "rx": rx["lut4"]}
