@@ -7,7 +7,9 @@ Keys (see ``docs/actuator.md`` for definitions):
   commanded 50 N in x, y and z with zero torque, over the 200 x 80 mm
   workspace at airgaps from 1 to 2 mm (quick: a coarser grid, 1 and 2 mm).
 * ``commutation_us_median``: one call of the table commutation for the 99
-  coils (pose -> K -> pseudo-inverse), median over many calls, one core.
+  coils (pose -> K -> pseudo-inverse), median over many calls of the thread's
+  CPU time on one core (the wall clock also counts the other engineers'
+  processes on this shared machine; ``mlcms actuator`` reports both).
 * ``batch_poses_per_s``: the batch commutation over many poses.
 * ``table_build_s``: building the table set used above from the cached field
   grid, on two processes.
@@ -36,7 +38,7 @@ def measure(quick):
         "peak_force_error_pct": round(acc["peak_force_error_pct"], 3),
         "rms_force_error_pct": round(acc["rms_force_error_pct"], 3),
         "peak_torque_error_nm": round(acc["peak_torque_error_nm"], 4),
-        "commutation_us_median": round(s.timing(tab, st.timing_calls), 1),
+        "commutation_us_median": round(s.timing(tab, st.timing_calls)[0], 1),
         "batch_poses_per_s": round(s.batch_rate(tab, st.batch_poses), 0),
         "table_build_s": round(tab.build_s, 2),
         "cross_coupling_pct": round(step["metrics"]["cross_coupling_pct"], 3),

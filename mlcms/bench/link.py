@@ -157,6 +157,8 @@ def measure(quick):
         out["loss"][key] = r["loss"]
 
     out["latency_us"], out["thesis_eq_6_4_us"], out["air_time_us"] = {}, {}, {}
+    # thesis table 6.2: added closed-loop delay of two links, us
+    out["thesis_table_6_2_us"] = {"768000": 480, "1024000": 360, "1280000": 288, "1536000": 240}
     for rate in RATES:
         r = loopback.run(bit_rate=rate, clk_hz=CLK, packets=256 if quick else 2048, seed=4)
         out["latency_us"][str(rate)] = r["latency_us_mean"]

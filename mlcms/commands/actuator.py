@@ -218,8 +218,10 @@ def run(args):
     _save(fig, out, "long_stroke.png", written)
     plt.close(fig)
 
-    summary["commutation_us_median"] = s.timing(tab, st.timing_calls)
-    summary["commutation_us_median_gain_tables"] = s.timing(gain, st.timing_calls)
+    cpu, wall = s.timing(tab, st.timing_calls)
+    summary["commutation_us_median"] = {"cpu": cpu, "wall": wall}
+    cpu, wall = s.timing(gain, st.timing_calls)
+    summary["commutation_us_median_gain_tables"] = {"cpu": cpu, "wall": wall}
     summary["batch_poses_per_s"] = s.batch_rate(tab, st.batch_poses)
     summary["wall_s"] = time.perf_counter() - t0
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
