@@ -1,0 +1,29 @@
+"""Shared, deliberately coarse actuator models: real code paths at sizes that
+keep the whole area's tests within a couple of minutes on two cores."""
+
+import pytest
+
+from host.actuator import CouplingModel, FieldGrid, GridSpec, TableSpec, build_tables, prototype
+
+
+@pytest.fixture(scope="session")
+def geometry():
+    return prototype()
+
+
+@pytest.fixture(scope="session")
+def model(geometry):
+    # 2 mm in-plane, ~1 mm vertical: the direct model stays within 0.5 % of
+    # magpylib's own force (see test_coupling).
+    field = FieldGrid(geometry, GridSpec(spacing_xy=0.002, spacing_z=0.001))
+    return CouplingModel(geometry, field)
+
+
+@pytest.fixture(scope="session")
+def gain_tables(model):
+    return build_tables(model, TableSpec(spacing=0.002))
+
+
+@pytest.fixture(scope="session")
+def layered_tables(model):
+    return build_tables(model, TableSpec(spacing=0.002, layers=3, layer_range=(0.001, 0.002)))
