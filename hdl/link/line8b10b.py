@@ -50,8 +50,17 @@ def _four(y, rd6, a7):
     return int(s, 2), rd6 ^ int(flips_rd)
 
 
-def _a7(x, rd6):
-    return x in (A7_X_RD_PLUS if rd6 else A7_X_RD_MINUS)
+def _a7_signal(m, x, rd6):
+    """High where D.x.7 takes the alternate form A7 after running disparity ``rd6``."""
+    a7 = Signal()
+    with m.Switch(x):
+        for v in A7_X_RD_MINUS:
+            with m.Case(v):
+                m.d.comb += a7.eq(~rd6)
+        for v in A7_X_RD_PLUS:
+            with m.Case(v):
+                m.d.comb += a7.eq(rd6)
+    return a7
 
 
 class Encoder(wiring.Component):
@@ -89,14 +98,7 @@ class Encoder(wiring.Component):
             six.eq(Mux(self.rd_in & six_complement, ~six_minus, six_minus)),
             rd6.eq(self.rd_in ^ six_flips),
         ]
-        a7 = Signal()
-        with m.Switch(x):
-            for v in A7_X_RD_MINUS:
-                with m.Case(v):
-                    m.d.comb += a7.eq(~rd6)
-            for v in A7_X_RD_PLUS:
-                with m.Case(v):
-                    m.d.comb += a7.eq(rd6)
+        a7 = _a7_signal(m, x, rd6)
         four_minus = Signal(4)
         four_flips = Signal()
         four_complement = Signal()
@@ -176,14 +178,7 @@ class Decoder(wiring.Component):
                         m.d.comb += [six_ok.eq(self.rd_in), rd6.eq(e[1])]
                     else:
                         m.d.comb += [six_ok.eq(~self.rd_in), rd6.eq(e[0])]
-        a7 = Signal()
-        with m.Switch(x):
-            for v in A7_X_RD_MINUS:
-                with m.Case(v):
-                    m.d.comb += a7.eq(~rd6)
-            for v in A7_X_RD_PLUS:
-                with m.Case(v):
-                    m.d.comb += a7.eq(rd6)
+        a7 = _a7_signal(m, x, rd6)
         y = Signal(3)
         four_ok = Signal()
         with m.Switch(Cat(a7, rd6, four)):
