@@ -69,9 +69,11 @@ def build_all(out=None):
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
 
     w = max(len(r["core"]) for r in rows) + 2
-    print(f"{'core':<{w}}{'lint':<8}{'LUT4':>7}{'FF':>7}{'carry':>7}{'BRAM':>6}{'DSP':>5}   (iCE40 UP5K: 5280 LUT4, 30 BRAM, 8 DSP)")
+    print(f"{'core':<{w}}{'lint':<8}{'LC':>7}{'LUT4':>7}{'FF':>7}{'carry':>7}{'BRAM':>6}{'DSP':>5}"
+          "   (iCE40 UP5K: 5280 LC, 30 BRAM, 8 DSP)")
     for r in rows:
-        print(f"{r['core']:<{w}}{r['lint']:<8}{r['lut4']:>7}{r['ff']:>7}{r['carry']:>7}{r['ram']:>6}{r['dsp']:>5}")
+        print(f"{r['core']:<{w}}{r['lint']:<8}{r['lc']:>7}{r['lut4']:>7}{r['ff']:>7}{r['carry']:>7}"
+              f"{r['ram']:>6}{r['dsp']:>5}")
     print(f"loopback: {lb['packets']} packets at {lb['bit_rate'] / 1e6:.3f} Mbit/s, "
           f"{lb['ok'] + lb['corrected']} received ({lb['corrected']} corrected), {lb['dropped']} dropped, "
           f"{lb['undetected']} undetected, latency {lb['latency_us_mean']:.1f} us mean")

@@ -18,7 +18,8 @@ Figures (keys of ``build/bench/link.json``):
   longest runs the format allows (11 bits), for an exact 16x tick and for
   the thesis clock at each rate; ``dcr_tolerance_theory`` is the spec's
   bound for L = 11.
-- ``ice40_lc``: LUT4 count (``tx``, ``rx``) from YoWASP Yosys ``synth_ice40``.
+- ``ice40_lc``: logic cells (``tx``, ``rx``) on an iCE40 UP5K: YoWASP Yosys
+  ``synth_ice40``, packed by YoWASP nextpnr-ice40; ``ice40`` has the cells.
 """
 
 import multiprocessing as mp
@@ -193,6 +194,6 @@ def measure(quick):
         f"jitter_{j}": {"plus": (7 - 2 * j) / 176, "minus": -(8 - 2 * j) / 176} for j in (0, 1, 2, 3)}
     tx = ice40_stat(emit(Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000), "link_tx"), "link_tx")
     rx = ice40_stat(emit(Receiver(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000), "link_rx"), "link_rx")
-    out["ice40_lc"] = {"tx": tx["lut4"], "rx": rx["lut4"]}
+    out["ice40_lc"] = {"tx": tx["lc"], "rx": rx["lc"]}
     out["ice40"] = {"tx": tx, "rx": rx}
     return out
