@@ -77,8 +77,13 @@ async def test_triggered_line_matches_model(dut):
         c += packet_cycles + rng.randrange(0, 3 * packet_cycles // 10)
     triggers = sorted(set(triggers))
     n_cycles = c + packet_cycles
-    changes = sorted(rng.sample(range(1, n_cycles), PACKETS * 20))
-    values = {cy: rng.getrandbits(64) for cy in changes}
+    # the first packets carry the corner payloads (set with their trigger),
+    # then the payload changes at random cycles, many times per packet
+    n_corner = min(len(CORNERS), len(triggers) - 1)
+    values = {triggers[i]: CORNERS[i] for i in range(n_corner)}
+    for cy in rng.sample(range(triggers[n_corner], n_cycles), PACKETS * 20):
+        values.setdefault(cy, rng.getrandbits(64))
+    changes = sorted(values)
     events = sorted([(cy, "p") for cy in changes] + [(cy, "t") for cy in triggers])
     for cy, kind in events:
         await b.at_cycle(cy)
@@ -98,4 +103,6 @@ async def test_triggered_line_matches_model(dut):
     assert_same_edges(edges, line_edges(trace.line, n_cycles))
     assert int(dut.overruns.value) == trace.overruns, (int(dut.overruns.value), trace.overruns)
     assert trace.overruns > 0, "the bench must exercise an overrun"
+    sent = set(int(p) for p in trace.payloads)
+    assert set(CORNERS[:n_corner]) <= sent, "the corner payloads were not all sent"
 
