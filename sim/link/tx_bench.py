@@ -68,20 +68,20 @@ async def test_triggered_line_matches_model(dut):
     edges = []
     cocotb.start_soon(record_edges(b, dut.tx, edges))
     packet_cycles = int(model.nth_strobe(CLK_HZ, BIT_RATE, 123)) + 2
-    # triggers: mostly spaced by more than a packet, some too early (overruns)
-    triggers, c = [], 40
-    for _ in range(PACKETS):
-        triggers.append(c)
-        if rng.random() < 0.25:
+    # triggers: spaced by more than a packet, plus some too early (overruns)
+    n_corner = min(len(CORNERS), PACKETS - 1)
+    starts, triggers, c = [], [], 40
+    for i in range(PACKETS):
+        starts.append(c)
+        if i >= n_corner and rng.random() < 0.25:
             triggers.append(c + rng.randrange(1, packet_cycles))
         c += packet_cycles + rng.randrange(0, 3 * packet_cycles // 10)
-    triggers = sorted(set(triggers))
+    triggers = sorted(set(triggers + starts))
     n_cycles = c + packet_cycles
     # the first packets carry the corner payloads (set with their trigger),
     # then the payload changes at random cycles, many times per packet
-    n_corner = min(len(CORNERS), len(triggers) - 1)
-    values = {triggers[i]: CORNERS[i] for i in range(n_corner)}
-    for cy in rng.sample(range(triggers[n_corner], n_cycles), PACKETS * 20):
+    values = {starts[i]: CORNERS[i] for i in range(n_corner)}
+    for cy in rng.sample(range(starts[n_corner], n_cycles), PACKETS * 20):
         values.setdefault(cy, rng.getrandbits(64))
     changes = sorted(values)
     events = sorted([(cy, "p") for cy in changes] + [(cy, "t") for cy in triggers])
