@@ -145,6 +145,12 @@ def _four_decode_table():
 class Decoder(wiring.Component):
     """Decode one code group and check it against the running disparity.
 
+    Everything but the final choice by ``rd_in`` is computed from the code
+    alone, for both disparities (``valid_minus`` / ``valid_plus``,
+    ``rd_out_minus`` / ``rd_out_plus``), so that a chain of decoders only
+    chains a 2:1 multiplexer per group (the receiver relies on this for
+    speed). The decoded byte does not depend on the disparity.
+
     Attributes
     ----------
     code : In(10)
@@ -154,6 +160,8 @@ class Decoder(wiring.Component):
     valid : Out(1)
         The code group is a data code group that the encoder would send
         from ``rd_in`` (K code groups and wrong-disparity forms are not).
+    valid_minus, valid_plus, rd_out_minus, rd_out_plus : Out(1)
+        ``valid`` and ``rd_out`` for ``rd_in`` = 0 and 1.
     """
 
     code: In(10)
@@ -161,29 +169,45 @@ class Decoder(wiring.Component):
     data: Out(8)
     rd_out: Out(1)
     valid: Out(1)
+    valid_minus: Out(1)
+    valid_plus: Out(1)
+    rd_out_minus: Out(1)
+    rd_out_plus: Out(1)
 
     def elaborate(self, platform):
         m = Module()
         six, four = self.code[4:], self.code[:4]
         x = Signal(5)
-        six_ok = Signal()
-        rd6 = Signal()
+        six_ok = [Signal(name="six_ok_minus"), Signal(name="six_ok_plus")]
+        rd6 = [Signal(name="rd6_minus"), Signal(name="rd6_plus")]
         with m.Switch(six):
             for code, e in _six_decode_table().items():
                 with m.Case(code):
                     m.d.comb += x.eq(e["x"])
-                    if 0 in e and 1 in e:  # balanced: valid from either RD, RD kept
-                        m.d.comb += [six_ok.eq(1), rd6.eq(self.rd_in)]
-                    elif 1 in e:
-                        m.d.comb += [six_ok.eq(self.rd_in), rd6.eq(e[1])]
-                    else:
-                        m.d.comb += [six_ok.eq(~self.rd_in), rd6.eq(e[0])]
-        a7 = _a7_signal(m, x, rd6)
+                    for r in (0, 1):
+                        if r in e:
+                            m.d.comb += [six_ok[r].eq(1), rd6[r].eq(e[r])]
         y = Signal(3)
-        four_ok = Signal()
-        with m.Switch(Cat(a7, rd6, four)):
-            for (code, r6, a), (yv, rd_after) in _four_decode_table().items():
-                with m.Case(a | r6 << 1 | code << 2):
-                    m.d.comb += [y.eq(yv), four_ok.eq(1), self.rd_out.eq(rd_after)]
-        m.d.comb += [self.data.eq(Cat(x, y)), self.valid.eq(six_ok & four_ok)]
+        ys = {}
+        for (code, _, _), (yv, _) in _four_decode_table().items():
+            assert ys.setdefault(code, yv) == yv  # y does not depend on the disparity
+        with m.Switch(four):
+            for code, yv in ys.items():
+                with m.Case(code):
+                    m.d.comb += y.eq(yv)
+        valid = (self.valid_minus, self.valid_plus)
+        rd_out = (self.rd_out_minus, self.rd_out_plus)
+        for r in (0, 1):
+            a7 = _a7_signal(m, x, rd6[r])
+            four_ok = Signal(name=f"four_ok_{'minus' if r == 0 else 'plus'}")
+            with m.Switch(Cat(a7, rd6[r], four)):
+                for (code, r6, a), (_, rd_after) in _four_decode_table().items():
+                    with m.Case(a | r6 << 1 | code << 2):
+                        m.d.comb += [four_ok.eq(1), rd_out[r].eq(rd_after)]
+            m.d.comb += valid[r].eq(six_ok[r] & four_ok)
+        m.d.comb += [
+            self.data.eq(Cat(x, y)),
+            self.valid.eq(Mux(self.rd_in, self.valid_plus, self.valid_minus)),
+            self.rd_out.eq(Mux(self.rd_in, self.rd_out_plus, self.rd_out_minus)),
+        ]
         return m

@@ -1,6 +1,6 @@
 """Link receiver: synchroniser, DCR, START detector, Hamming, 8b10b, CRC."""
 
-from amaranth import Cat, Const, Module, Signal
+from amaranth import Cat, Const, Module, Mux, Signal
 from amaranth.lib import crc, data, wiring
 from amaranth.lib.cdc import FFSynchronizer
 from amaranth.lib.wiring import In, Out
@@ -95,22 +95,28 @@ class Receiver(wiring.Component):
         m.d.comb += [dcr.tick.eq(tick.strobe), dcr.line.eq(line),
                      self.bit.valid.eq(dcr.bit_valid), self.bit.data.eq(dcr.bit)]
 
-        # window[k] is the k-th bit in wire order of a would-be packet.
+        # window[k] is the k-th bit in wire order of a would-be packet. The
+        # stages below work on the window as it is after this cycle's bit,
+        # so the four registered stages end 4 cycles after bit.valid:
+        #   A (this cycle): START match, syndrome, correction;
+        #   B: ten 8b10b decoders, each for both running disparities;
+        #   C: the disparity chain (a 2:1 mux per group) and the CRC;
+        #   D: CRC compare, output and counters.
         window = Signal(PACKET_BITS)
-        fresh = Signal()
-        m.d.sync += fresh.eq(dcr.bit_valid)
+        upcoming = Signal(PACKET_BITS)
+        m.d.comb += upcoming.eq(Cat(window[1:], dcr.bit))
         with m.If(dcr.bit_valid):
-            m.d.sync += window.eq(Cat(window[1:], dcr.bit))
+            m.d.sync += window.eq(upcoming)
 
-        # Stage 1: START match, syndrome and correction.
-        head = window[:16] ^ Const(START_WIRE, 16)
+        # Stage A
+        head = upcoming[:16] ^ Const(START_WIRE, 16)
         if self.start_tolerance:
             ones = Signal(range(17))
             m.d.comb += ones.eq(sum(head[i] for i in range(16)))
             match = ones <= self.start_tolerance
         else:
             match = head == 0
-        protected = window[16:]
+        protected = upcoming[16:]
         indices = hamming.wire_indices()
         syndrome = Signal(7)
         for k in range(7):
@@ -124,53 +130,62 @@ class Receiver(wiring.Component):
         s1_valid, s1_ecc, s1_fixed = Signal(), Signal(), Signal()
         s1_bits = Signal(hamming.PROTECTED_BITS)
         m.d.sync += [
-            s1_valid.eq(fresh & match),
+            s1_valid.eq(dcr.bit_valid & match),
             s1_ecc.eq(syndrome > hamming.PROTECTED_BITS),
             s1_fixed.eq(syndrome != 0),
             s1_bits.eq(protected ^ flip),
         ]
 
-        # Stage 2: ten 8b10b decoders chained by running disparity, from RD-;
-        # the CRC of the decoded payload bytes is computed alongside.
-        rd = Const(0, 1)
-        code_ok = []
-        decoded = []
+        # Stage B
+        s2_valid, s2_ecc, s2_fixed = Signal(), Signal(), Signal()
+        s2_data = Signal(80)
+        s2_vm, s2_vp, s2_om, s2_op = Signal(10), Signal(10), Signal(10), Signal(10)
         for g in range(10):
             dec = Decoder()
             m.submodules[f"dec{g}"] = dec
             group = s1_bits[10 * g:10 * g + 10]
-            m.d.comb += [dec.code.eq(group[::-1]), dec.rd_in.eq(rd)]  # a (sent first) is the MSB
-            rd = dec.rd_out
-            code_ok.append(dec.valid)
-            decoded.append(dec.data)
+            m.d.comb += [dec.code.eq(group[::-1]), dec.rd_in.eq(0)]  # a (sent first) is the MSB
+            m.d.sync += [
+                s2_data[8 * g:8 * g + 8].eq(dec.data),
+                s2_vm[g].eq(dec.valid_minus), s2_vp[g].eq(dec.valid_plus),
+                s2_om[g].eq(dec.rd_out_minus), s2_op[g].eq(dec.rd_out_plus),
+            ]
+        m.d.sync += [s2_valid.eq(s1_valid), s2_ecc.eq(s1_ecc), s2_fixed.eq(s1_fixed)]
+
+        # Stage C: each packet starts from RD-.
+        rd = Const(0, 1)
+        ok = []
+        for g in range(10):
+            ok.append(Mux(rd, s2_vp[g], s2_vm[g]))
+            rd = Mux(rd, s2_op[g], s2_om[g])
         m.submodules.crc = crc_unit = crc.catalog.CRC16_USB(data_width=64).create()
-        m.d.comb += [crc_unit.start.eq(1), crc_unit.valid.eq(s1_valid),
-                     crc_unit.data.eq(Cat(*decoded[:8]))]
-        s2_valid, s2_ecc, s2_fixed, s2_code = Signal(), Signal(), Signal(), Signal()
-        s2_payload, s2_crc = Signal(64), Signal(16)
+        m.d.comb += [crc_unit.start.eq(1), crc_unit.valid.eq(s2_valid),
+                     crc_unit.data.eq(s2_data[:64])]
+        s3_valid, s3_ecc, s3_fixed, s3_code = Signal(), Signal(), Signal(), Signal()
+        s3_payload, s3_crc = Signal(64), Signal(16)
         m.d.sync += [
-            s2_valid.eq(s1_valid), s2_ecc.eq(s1_ecc), s2_fixed.eq(s1_fixed),
-            s2_code.eq(Cat(*code_ok).all()),
-            s2_payload.eq(Cat(*decoded[:8])), s2_crc.eq(Cat(decoded[8], decoded[9])),
+            s3_valid.eq(s2_valid), s3_ecc.eq(s2_ecc), s3_fixed.eq(s2_fixed),
+            s3_code.eq(Cat(*ok).all()),
+            s3_payload.eq(s2_data[:64]), s3_crc.eq(s2_data[64:]),
         ]
 
-        # Stage 3: CRC compare, output and counters.
-        crc_ok = crc_unit.crc == s2_crc
+        # Stage D
+        crc_ok = crc_unit.crc == s3_crc
         st = self.stats
         m.d.sync += self.packet.valid.eq(0)
         with m.If(s1_valid):
             m.d.sync += st.start_seen.eq(st.start_seen + 1)
-        with m.If(s2_valid):
-            with m.If(s2_ecc):
+        with m.If(s3_valid):
+            with m.If(s3_ecc):
                 m.d.sync += st.ecc.eq(st.ecc + 1)
-            with m.Elif(~s2_code):
+            with m.Elif(~s3_code):
                 m.d.sync += st.code.eq(st.code + 1)
             with m.Elif(~crc_ok):
                 m.d.sync += st.crc.eq(st.crc + 1)
             with m.Else():
-                m.d.sync += [self.packet.valid.eq(1), self.packet.payload.eq(s2_payload),
-                             self.packet.corrected.eq(s2_fixed)]
-                with m.If(s2_fixed):
+                m.d.sync += [self.packet.valid.eq(1), self.packet.payload.eq(s3_payload),
+                             self.packet.corrected.eq(s3_fixed)]
+                with m.If(s3_fixed):
                     m.d.sync += st.corrected.eq(st.corrected + 1)
                 with m.Else():
                     m.d.sync += st.ok.eq(st.ok + 1)

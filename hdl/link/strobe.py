@@ -2,7 +2,7 @@
 
 from math import gcd
 
-from amaranth import Module, Signal
+from amaranth import Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -45,13 +45,19 @@ class FractionalStrobe(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
+        # The strobe is a register, computed one cycle ahead, so that the
+        # logic it drives starts at a flip-flop rather than after an adder
+        # and a comparator; the cycles it is high in are unchanged.
         acc = Signal(range(self.modulus))
         nxt = Signal(range(self.modulus + self.increment))
-        m.d.comb += [nxt.eq(acc + self.increment), self.strobe.eq(nxt >= self.modulus)]
-        with m.If(self.restart):
-            m.d.sync += acc.eq(0)
-        with m.Elif(self.strobe):
-            m.d.sync += acc.eq(nxt - self.modulus)
-        with m.Else():
-            m.d.sync += acc.eq(nxt)
+        acc_next = Signal(range(self.modulus))
+        ahead = Signal(range(self.modulus + self.increment))
+        strobe = Signal(init=int(self.increment >= self.modulus))
+        m.d.comb += [
+            nxt.eq(acc + self.increment),
+            acc_next.eq(Mux(self.restart, 0, Mux(strobe, nxt - self.modulus, nxt))),
+            ahead.eq(acc_next + self.increment),
+            self.strobe.eq(strobe),
+        ]
+        m.d.sync += [acc.eq(acc_next), strobe.eq(ahead >= self.modulus)]
         return m

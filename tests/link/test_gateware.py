@@ -108,3 +108,15 @@ def test_receiver_parameters_are_checked(kwargs, exc, message):
     with pytest.raises(exc) as e:
         Receiver(**kwargs)
     assert str(e.value) == message
+
+
+@pytest.mark.parametrize("make", [
+    lambda: Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000, mode="free"),
+    lambda: Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000, mode="triggered"),
+    lambda: Receiver(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000),
+], ids=["tx_free", "tx_triggered", "rx"])
+def test_link_cores_meet_the_thesis_clock_on_an_ice40_up5k(make):
+    """Placed and routed by nextpnr-ice40 (fixed seed), each core alone."""
+    from mlcms.hdltools import ice40_fmax
+
+    assert ice40_fmax(make(), THESIS_CLK_HZ) >= THESIS_CLK_HZ
