@@ -462,9 +462,36 @@ class LookupTables:
         return self._columns(pose).T
 
     def currents(self, pose, wrench):
-        """Ampere-turns (n,) for ``wrench`` at ``pose`` by the pseudo-inverse (eq. 2.34)."""
+        """Ampere-turns (n,) for ``wrench`` at ``pose`` by the pseudo-inverse (eq. 2.34).
+
+        With 3D tables this is the compiled per-sample path of
+        :mod:`host.actuator.fastpath` (the same arithmetic); otherwise numpy.
+        """
+        if self.layers > 1:
+            from .fastpath import columns_3d, currents_from_columns
+
+            Kt = columns_3d(np.asarray(pose, float), *self._fast_args())
+            return currents_from_columns(Kt, np.asarray(wrench, float))
+        return self.currents_numpy(pose, wrench)
+
+    def currents_numpy(self, pose, wrench):
+        """:meth:`currents` in numpy, the reference the compiled path is held to."""
         Kt = self._columns(pose)
         return Kt @ np.linalg.solve(Kt.T @ Kt, wrench)
+
+    def _fast_args(self):
+        if getattr(self, "_fast", None) is None:
+            L = self.layout
+            as_int = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
+            self._fast = (
+                np.ascontiguousarray(self.centres, float), np.asarray(self.com_m, float),
+                np.asarray(self.centre, float), float(L["start"]), float(L["a_in"]),
+                float(L["a_out"]), float(L["m"]), float(self._inv_tau), float(self._inv_h),
+                as_int(self._off), as_int(self._ncol), as_int(self._nrow2), as_int(self._ncol2),
+                int(self._swap_off), int(self._layer_size), int(self.layers), float(self._cover),
+                float(self.gaps[0]), float(self._ginv), np.ascontiguousarray(self._quad),
+                np.ascontiguousarray(self._signs, float))
+        return self._fast
 
     def K_batch(self, poses):
         """Coupling matrices (P, 6, n) for poses (P, 6)."""

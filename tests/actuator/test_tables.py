@@ -72,7 +72,9 @@ def test_batch_commutation_equals_one_pose_at_a_time(model, layered_tables):
     w = np.random.default_rng(0).normal(0, 20, (5, 6))
     batch = layered_tables.currents_batch(poses, w)
     for p, wi, b in zip(poses, w, batch):
-        assert np.allclose(layered_tables.currents(p, wi), b, rtol=1e-9, atol=1e-9)
+        assert np.allclose(layered_tables.currents_numpy(p, wi), b, rtol=1e-9, atol=1e-9)
+        # the compiled path sums the float32 tables in float64: equal to ~1e-7
+        assert np.abs(layered_tables.currents(p, wi) - b).max() <= 1e-6 * np.abs(b).max()
 
 
 def test_table_currents_realise_the_wanted_wrench_on_the_table_model(gain_tables):
