@@ -1,10 +1,9 @@
 """Link transmitter: START, then BODY and CHECK from a payload latched late."""
 
-from amaranth import Cat, Const, Module, Mux, Signal
+from amaranth import Const, Module, Mux, Signal
 from amaranth.lib import crc, wiring
 from amaranth.lib.wiring import In, Out
 
-from . import hamming
 from .line8b10b import Encoder
 from .params import check_bit_rate, check_clk_hz
 from .strobe import FractionalStrobe

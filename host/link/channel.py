@@ -168,13 +168,6 @@ def dead_line(line, start, length, level=0):
     return line
 
 
-def longest_run(bits):
-    bits = np.asarray(bits)
-    change = np.nonzero(np.diff(bits) != 0)[0]
-    edges = np.concatenate([[-1], change, [bits.size - 1]])
-    return int(np.diff(edges).max())
-
-
 def long_run_payloads(n=4, search=200_000, seed=7):
     """Payloads whose packet, followed by the next START, holds the longest
     runs of equal bits the format allows (around the raw CHECK bits)."""

@@ -12,6 +12,16 @@ import math
 from .. import BUILD
 
 
+
+def _save(fig, path):
+    """Lay out, write (PNG, 110 dpi) and close a figure; return its path."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
 def add_arguments(p):
     p.add_argument("--dead-time", type=float, default=30e-3, metavar="S",
                    help="hand-over dead time, s (thesis: 30 ms with relays)")
@@ -62,10 +72,7 @@ def _plots(out, scen, tr, qs, eff_curves, cap_curve):
     ax4b.set_ylabel("beam accel. [m/s²]", color="C2")
     ax[4].set_ylabel("platform x [mm]")
     ax[4].set_xlabel("time [s]")
-    fig.tight_layout()
-    paths.append(out / "long_stroke.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save(fig, out / "long_stroke.png"))
 
     # Fig. 3.8: transient at 250 W.
     res = tr["result"]
@@ -83,10 +90,7 @@ def _plots(out, scen, tr, qs, eff_curves, cap_curve):
     ax[1].plot(res.wave_t[w] * 1e6, res.wave_u[w] / tr["amplitude"], lw=0.6, label="u1 / U")
     ax[1].set_xlabel("time [µs]")
     ax[1].legend()
-    fig.tight_layout()
-    paths.append(out / "transient_250w.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save(fig, out / "transient_250w.png"))
 
     # Fig. 3.9: ripple with a varying k.
     fig, ax = plt.subplots(2, 1, figsize=(9, 7))
@@ -104,10 +108,7 @@ def _plots(out, scen, tr, qs, eff_curves, cap_curve):
     ax[1].set_xlabel("frequency of the k variation [Hz]")
     ax[1].set_ylabel("% of mean power")
     ax[1].legend()
-    fig.tight_layout()
-    paths.append(out / "quasi_static.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save(fig, out / "quasi_static.png"))
 
     # Fig. 3.3: efficiency against each parameter.
     fig, ax = plt.subplots(2, 4, figsize=(12, 6))
@@ -120,10 +121,7 @@ def _plots(out, scen, tr, qs, eff_curves, cap_curve):
         a.set_ylim(0, 1)
     ax.flat[-1].axis("off")
     fig.suptitle("eq. 3.15 around table 3.1's nominal values")
-    fig.tight_layout()
-    paths.append(out / "efficiency_parameters.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save(fig, out / "efficiency_parameters.png"))
 
     # Buffer capacitor needed against dead time.
     td, c_bound, points = cap_curve
@@ -135,10 +133,7 @@ def _plots(out, scen, tr, qs, eff_curves, cap_curve):
     ax.set_ylabel("smallest capacitor [mF]")
     ax.set_title(f"bus kept above {s.v_limit} V")
     ax.legend()
-    fig.tight_layout()
-    paths.append(out / "min_capacitor.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save(fig, out / "min_capacitor.png"))
     return paths
 
 
@@ -227,7 +222,7 @@ def run(args):
     print(f"  with the {'ideal comparator' if s.buffer_model else 'buffer controller model'} instead: "
           f"minimum {o['min_bus_v']:.3f} V, drawn {o['energy_drawn_j']:.2f} J, hand-overs "
           + ", ".join(f"{a:.2f} -> {b:.2f} V" for a, b in o["handover_drops_v"]))
-    print(f"  hand-over energy drawn     " + ", ".join(f"{e:.3f} J" for e in scen.deadtime_energy()))
+    print("  hand-over energy drawn     " + ", ".join(f"{e:.3f} J" for e in scen.deadtime_energy()))
     print(f"  smallest buffer capacitor  {c_min * 1e3:.3f} mF for {s.dead_time * 1e3:.3g} ms dead time "
           f"(any hysteresis phase: hand-over from {s.v_low} V)")
     print(f"    as simulated (bisection) {c_sim * 1e3:.3f} mF; peak load held {peak:.1f} W: "

@@ -29,7 +29,7 @@ WORST_CASE = env_int("WORST_CASE", 0)  # jitter pattern, see channel.line_from_b
 COUNTER_WIDTH = env_int("COUNTER_WIDTH", 32)
 CORNERS = [0, (1 << 64) - 1, 0xAAAAAAAAAAAAAAAA, 0x5555555555555555]
 # Payloads whose packets hold the longest runs the format allows around
-# CHECK (found by tests/link/test_channel.py's search; 11 equal bits).
+# CHECK (found by host.link.channel.long_run_payloads; 11 equal bits).
 LONG_RUNS = [int(x, 16) for x in os.environ.get("LONG_RUNS", "").split(",") if x]
 
 
