@@ -64,23 +64,48 @@ def run_hdl(args, quiet=None):
     say(f"building the loopback design ({runner.simulator()}) ...")
     d = runner.build(f"link_loopback_{args.bit_rate}_{args.clk_hz}_{args.start_tolerance}",
                      {"link_loopback.v": emit(top, "link_loopback")}, "link_loopback")
-    say(f"simulating {args.packets} packets on the gateware (about 0.2 s each) ...")
-    with tempfile.TemporaryDirectory() as tmp:
-        result = Path(tmp) / "loopback.json"
-        env = {"TX_CLK_HZ": args.clk_hz, "RX_CLK_HZ": args.clk_hz, "BIT_RATE": args.bit_rate,
-               "OFFSET": args.offset, "JITTER": args.jitter, "BER": args.ber,
-               "PACKETS": args.packets, "SEED": args.seed, "RESULT": result}
-        try:
-            runner.run(d, "link_loopback", "sim.link.loopback_bench", env=env)
-        except AssertionError as e:
-            if not result.exists():
-                raise
-            say(f"warning: {e}")
-        r = json.loads(result.read_text())
-    c = r.pop("receiver_counters")
-    r.update({k: c[k] for k in ("start_seen", "ecc", "code", "crc")})
-    r.update({"clk_hz": args.clk_hz, "start_tolerance": args.start_tolerance, "simulated": True})
-    return r
+    # Simulated in chunks of packets (each from reset, with its own seed), so
+    # that a progress bar can follow; the counts add up.
+    from ..progress import bar
+
+    total, lat_sum, lat_max, seen = {}, 0.0, None, 0
+    keys = ("packets", "ok", "corrected", "undetected", "dropped", "bit_errors_injected")
+    chunk = 25
+    with bar(args.packets, "loopback (gateware)", unit="pkt", enabled=not quiet) as b, \
+            tempfile.TemporaryDirectory() as tmp:
+        for k, first in enumerate(range(0, args.packets, chunk)):
+            n = min(chunk, args.packets - first)
+            result = Path(tmp) / f"loopback{k}.json"
+            env = {"TX_CLK_HZ": args.clk_hz, "RX_CLK_HZ": args.clk_hz, "BIT_RATE": args.bit_rate,
+                   "OFFSET": args.offset, "JITTER": args.jitter, "BER": args.ber,
+                   "PACKETS": n, "SEED": args.seed * 1000 + k, "RESULT": result}
+            try:
+                runner.run(d, "link_loopback", "sim.link.loopback_bench", env=env)
+            except AssertionError as e:
+                if not result.exists():
+                    raise
+                say(f"warning: {e}")
+            r = json.loads(result.read_text())
+            for key in keys:
+                total[key] = total.get(key, 0) + r[key]
+            for key in ("start_seen", "ecc", "code", "crc"):  # ok, corrected: counted above
+                total[key] = total.get(key, 0) + r["receiver_counters"][key]
+            good = r["ok"] + r["corrected"]
+            if good:
+                lat_sum += r["latency_cycles_mean"] * good
+                seen += good
+                lat_max = max(lat_max or 0.0, r["latency_cycles_max"])
+            b.update(n)
+    cycle_us = 1e6 / args.clk_hz
+    total.update({
+        "latency_cycles_mean": lat_sum / seen if seen else None, "latency_cycles_max": lat_max,
+        "latency_us_mean": lat_sum / seen * cycle_us if seen else None,
+        "latency_us_max": lat_max * cycle_us if lat_max is not None else None,
+        "bit_rate": args.bit_rate, "ber": args.ber, "offset": args.offset,
+        "jitter_samples": args.jitter, "clk_hz": args.clk_hz,
+        "start_tolerance": args.start_tolerance, "simulated": True,
+    })
+    return total
 
 
 def format_table(r):

@@ -77,3 +77,15 @@ def test_gateware_loopback_with_offset_errors_and_jitter(sim_name, tmp_path):
     assert r["undetected"] == 0
     assert r["ok"] + r["corrected"] + r["dropped"] == 30
     assert r["corrected"] > 0
+
+
+def test_loopback_cli_on_the_gateware_adds_up_across_chunks(sim_name, capsys):
+    # 60 packets: three chunks of the simulation, each counted once
+    assert cli.main(["loopback", "--hdl", "--packets", "60", "--ber", "3e-3", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert JSON_KEYS <= set(r)
+    assert r["packets"] == 60
+    assert r["ok"] + r["corrected"] + r["dropped"] == 60
+    assert r["undetected"] == 0
+    assert r["start_seen"] >= r["ok"] + r["corrected"]
+    assert 106 * 24_756_000 / 1_280_000 <= r["latency_cycles_max"] <= 108 * 24_756_000 / 1_280_000 + 8
