@@ -9,6 +9,29 @@ import argparse
 import importlib
 import sys
 
+
+class UsageError(Exception):
+    """A bad argument found by a command's own checks.
+
+    ``main`` prints it as one line on stderr and exits 2. Commands raise it
+    (or let a ``TypeError``/``ValueError`` of a parameter check through their
+    ``check(args)``) before any work starts and before any output is written.
+    """
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but an error is one line on stderr (no usage block), exit 2."""
+
+    def error(self, message):
+        fail(self.prog, message)
+
+
+def fail(prog, message):
+    """Print ``prog: error: message`` as one line on stderr and exit 2."""
+    text = " ".join(str(message).split())
+    print(f"{prog}: error: {text}", file=sys.stderr, flush=True)
+    raise SystemExit(2)
+
 #: name -> (module, one-line help)
 COMMANDS = {
     "build": ("mlcms.commands.build", "generate Verilog (and bitstreams) and print the summary"),
@@ -20,8 +43,8 @@ COMMANDS = {
 
 
 def _parser():
-    parser = argparse.ArgumentParser(prog="mlcms", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    parser = _Parser(prog="mlcms", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.set_defaults(_module=module)
@@ -42,7 +65,19 @@ def main(argv=None):
     p = sub.choices[name]
     module.add_arguments(p)
     args = parser.parse_args(argv)
-    return int(module.run(args) or 0)
+    # A command may check its arguments before any work (``check(args)``):
+    # a parameter check's TypeError/ValueError, or a UsageError, is then
+    # one line on stderr and exit 2.
+    check = getattr(module, "check", None)
+    try:
+        if check is not None:
+            check(args)
+    except (UsageError, TypeError, ValueError) as e:
+        fail(p.prog, e)
+    try:
+        return int(module.run(args) or 0)
+    except UsageError as e:
+        fail(p.prog, e)
 
 
 if __name__ == "__main__":
