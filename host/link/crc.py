@@ -1,9 +1,14 @@
-"""CRC-16/USB, table driven and vectorised over numpy arrays.
+"""CRC-16/USB (the link's CRC) and CRC-12/CDMA2000 (format version 2), vectorised.
 
 Parameters (RevEng catalogue "CRC-16/USB"): width 16, poly 0x8005, init
 0xFFFF, refin and refout true, xorout 0xFFFF, check 0xB4C8 over the ASCII
 bytes ``123456789``. The same algorithm is ``amaranth.lib.crc.catalog.CRC16_USB``
 (the tests hold this table against it and against the check value).
+
+CRC-12/CDMA2000 (RevEng): width 12, poly 0xF13, init 0xFFF, no reflection,
+xorout 0, check 0xD4D; used bit-serially over the 52 data bits of a format
+version 2 payload (``amaranth.lib.crc.catalog.CRC12_CDMA2000`` is the
+tests' reference).
 """
 
 import numpy as np
@@ -47,3 +52,22 @@ def crc16_usb_rows(byte_rows):
     for i in range(byte_rows.shape[1]):
         crc = (crc >> 8) ^ TABLE[(crc ^ byte_rows[:, i]) & 0xFF]
     return crc ^ np.uint16(XOROUT)
+
+
+CRC12_POLY = 0xF13
+CRC12_INIT = 0xFFF
+CRC12_CHECK = 0xD4D
+
+
+def crc12_cdma2000_bits(bit_rows):
+    """CRC-12/CDMA2000 of every row of a ``(n, k)`` array of bits, first column first.
+
+    Returns uint16 ``(n,)``. Fed the bits of bytes MSB first, it is the
+    catalogue CRC of those bytes (no reflection).
+    """
+    bit_rows = np.asarray(bit_rows, dtype=np.uint16)
+    crc = np.full(bit_rows.shape[0], CRC12_INIT, dtype=np.uint16)
+    for i in range(bit_rows.shape[1]):
+        top = ((crc >> 11) ^ bit_rows[:, i]) & 1
+        crc = ((crc << 1) & 0xFFF) ^ (top * np.uint16(CRC12_POLY & 0xFFF))
+    return crc

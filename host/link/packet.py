@@ -3,15 +3,28 @@
 A packet is 123 bits in wire order: START (16), BODY (ten 8b10b code groups
 of payload bytes b0..b7 and CRC bytes c0, c1) and CHECK (7 Hamming bits).
 See ``docs/link.md`` for the full wire format.
+
+Format versions (``version=`` of the encoder and decoder): 1 is the thesis
+format and the default. 2 is an option for the downlink: the same packet,
+with a CRC-12/CDMA2000 of payload bits 0..51 in the reserved payload bits
+52..63 (thesis table 6.5), checked after the link's own checks (status
+``"check"``). The wire format is the same, so the link cores do not change;
+the check belongs to whoever fills and reads the payload.
 """
 
 import numpy as np
 
+from contract.checks import check_choice, is_int
+
 from . import hamming, line8b10b
-from .crc import crc16_usb_rows
+from .crc import crc12_cdma2000_bits, crc16_usb_rows
 
 #: Bumped on any change of the wire format (``docs/link.md``).
 LINK_VERSION = 1
+#: Format versions the model speaks: 1 the thesis', 2 with the reserved-bit check.
+FORMAT_VERSIONS = (1, 2)
+#: Payload bits left to the user in format version 2 (the rest carry the check).
+V2_DATA_BITS = 52
 
 START_BITS = 16
 BODY_BITS = hamming.BODY_BITS
@@ -22,28 +35,102 @@ PACKET_BITS = START_BITS + PROTECTED_BITS  # 123
 START = 0xAAFE
 START_ARRAY = np.array([(START >> (15 - i)) & 1 for i in range(16)], dtype=np.uint8)
 
-#: Decoder statuses, in the order the receiver checks them.
-STATUSES = ("ok", "corrected", "ecc", "code", "crc")
-OK, CORRECTED, ECC, CODE, CRC = range(5)
+#: Decoder statuses, in the order the receiver checks them ("check": version 2 only).
+STATUSES = ("ok", "corrected", "ecc", "code", "crc", "check")
+OK, CORRECTED, ECC, CODE, CRC, CHECK = range(6)
 
 _PAYLOAD_MAX = (1 << 64) - 1
 _SHIFTS10 = np.arange(9, -1, -1, dtype=np.uint16)
 _BYTE_SHIFTS = np.arange(0, 64, 8, dtype=np.uint64)
+_V2_SHIFTS = np.arange(V2_DATA_BITS - 1, -1, -1, dtype=np.uint64)  # bit 51 first
 
 
-def _payload_array(payloads):
-    if isinstance(payloads, np.ndarray) and payloads.dtype == np.uint64:
-        return payloads.ravel()
-    values = list(payloads) if not isinstance(payloads, np.ndarray) else payloads.ravel().tolist()
+def _check_version(version):
+    return check_choice(version, "Format version", FORMAT_VERSIONS)
+
+
+def _payload_array(payloads, version=1):
+    """Payloads as a 1-D uint64 array, each checked (TypeError / ValueError)."""
+    bits = 64 if version == 1 else V2_DATA_BITS
+    rule = f"an integer in 0..2**{bits}-1"
+    if isinstance(payloads, (str, bytes)) or not hasattr(payloads, "__iter__") \
+            or (isinstance(payloads, np.ndarray) and payloads.ndim == 0):
+        raise TypeError(f"Payloads must be a 1-D sequence of integers, not {payloads!r}")
+    if isinstance(payloads, np.ndarray) and payloads.ndim != 1:
+        raise ValueError(f"Payloads must be a 1-D sequence of integers, not an array of "
+                         f"shape {payloads.shape!r}")
+    if isinstance(payloads, np.ndarray) and payloads.dtype.kind in "iu" and payloads.size:
+        low, high = payloads.min(), payloads.max()  # vectorised: these arrays are large
+        if low < 0 or int(high) >= 1 << bits:
+            bad = low if low < 0 else high
+            raise ValueError(f"Payload must be {rule}, not {bad.item()!r}")
+        return payloads.astype(np.uint64, copy=False)
+    values = payloads.tolist() if isinstance(payloads, np.ndarray) else list(payloads)
     for p in values:
-        if not isinstance(p, (int, np.integer)) or isinstance(p, bool) or not 0 <= int(p) <= _PAYLOAD_MAX:
-            raise ValueError(f"Payload must be an integer in 0..2**64-1, not {p!r}")
+        if isinstance(p, (list, tuple, np.ndarray)):
+            raise ValueError(f"Payloads must be a 1-D sequence of integers, not {payloads!r}")
+        if not is_int(p):
+            raise TypeError(f"Payload must be {rule}, not {p!r}")
+        if not 0 <= int(p) < 1 << bits:
+            raise ValueError(f"Payload must be {rule}, not {p!r}")
     return np.array([int(p) for p in values], dtype=np.uint64)
 
 
-def encode_packets(payloads):
-    """Encode many payloads: ``(n,)`` uint64 (or ints) -> ``(n, 123)`` uint8 bits."""
-    p = _payload_array(payloads)
+def _v2_check(data):
+    """CRC-12/CDMA2000 of payload bits 0..51 of each uint64 (bit 51 first)."""
+    rows = ((data[:, None] >> _V2_SHIFTS[None, :]) & np.uint64(1)).astype(np.uint8)
+    return crc12_cdma2000_bits(rows).astype(np.uint64)
+
+
+def _bit_rows(bits):
+    """Received bits as a 2-D uint8 array; anything but exactly 0 or 1 is refused."""
+    a = np.asarray(bits)
+    if a.ndim != 2 or a.shape[1] not in (PACKET_BITS, PROTECTED_BITS):
+        raise ValueError(f"Packets must be an (n, {PACKET_BITS}) or (n, {PROTECTED_BITS}) "
+                         f"array of bits, not shape {a.shape!r}")
+    if a.dtype == np.uint8:
+        if a.size and a.max() > 1:
+            raise ValueError(f"Packet bits must be 0 or 1, not {a.flat[np.argmax(a > 1)].item()!r}")
+        return a
+    if a.dtype.kind == "b":
+        return a.astype(np.uint8)
+    if a.dtype.kind in "iuf":
+        bad = (a != 0) & (a != 1)  # NaN is neither
+        if bad.any():
+            raise ValueError(f"Packet bits must be 0 or 1, not {a.flat[np.argmax(bad)].item()!r}")
+        return a.astype(np.uint8)
+    if a.dtype.kind == "O":
+        for v in a.flat:
+            if not (isinstance(v, (bool, np.bool_)) or is_int(v) or isinstance(v, (float, np.floating))):
+                raise TypeError(f"Packet bits must be 0 or 1, not {v!r}")
+            if v != 0 and v != 1:
+                raise ValueError(f"Packet bits must be 0 or 1, not {v!r}")
+        return a.astype(np.uint8)
+    raise TypeError(f"Packet bits must be 0 or 1, not {a.flat[0].item() if a.size else a!r}")
+
+
+def encode_packets(payloads, version=1):
+    """Encode many payloads: ``(n,)`` uint64 (or ints) -> ``(n, 123)`` uint8 bits.
+
+    Parameters
+    ----------
+    payloads : 1-D sequence of int
+        64-bit payloads (version 1) or 52-bit data (version 2, whose bits
+        52..63 the encoder fills with the check).
+    version : 1 or 2
+        Format version (see the module docstring); 1, the thesis', by default.
+
+    Raises
+    ------
+    TypeError
+        ``payloads`` is a scalar or a string, or holds a non-integer.
+    ValueError
+        ``payloads`` is not 1-D, or a payload is out of range.
+    """
+    version = _check_version(version)
+    p = _payload_array(payloads, version)
+    if version == 2:
+        p = p | (_v2_check(p) << np.uint64(V2_DATA_BITS))
     n = p.shape[0]
     data = ((p[:, None] >> _BYTE_SHIFTS[None, :]) & np.uint64(0xFF)).astype(np.uint8)
     crc = crc16_usb_rows(data)
@@ -61,9 +148,13 @@ def encode_packets(payloads):
     return out
 
 
-def encode_packet(payload):
-    """Encode one 64-bit payload: ``numpy.ndarray`` of 123 uint8 bits in wire order."""
-    return encode_packets([payload])[0]
+def encode_packet(payload, version=1):
+    """Encode one payload: ``numpy.ndarray`` of 123 uint8 bits in wire order."""
+    _check_version(version)
+    bits = 64 if version == 1 else V2_DATA_BITS
+    if not is_int(payload):
+        raise TypeError(f"Payload must be an integer in 0..2**{bits}-1, not {payload!r}")
+    return encode_packets([payload], version)[0]
 
 
 def _codes_from_bits(protected):
@@ -83,7 +174,7 @@ def _codes_from_bits(protected):
     return codes
 
 
-def decode_packets(bits):
+def decode_packets(bits, version=1):
     """Decode many packets.
 
     Parameters
@@ -91,7 +182,12 @@ def decode_packets(bits):
     bits : array_like, shape (n, 123) or (n, 107)
         Received bits in wire order, with or without START. START is framing:
         the receiver's START detector decides where a packet begins, so the
-        decoder does not look at those 16 bits.
+        decoder does not look at those 16 bits. Each bit must be exactly 0 or
+        1 (integers, bools, or floats 0.0 / 1.0).
+    version : 1 or 2
+        Format version; with 2 a packet that passes the link's checks is
+        also checked against its reserved-bit CRC-12 (status ``check``) and
+        the payload returned is its 52 data bits.
 
     Returns
     -------
@@ -100,15 +196,8 @@ def decode_packets(bits):
     status : numpy.ndarray of uint8, shape (n,)
         Index into :data:`STATUSES`.
     """
-    bits = np.asarray(bits)
-    if bits.ndim != 2 or bits.shape[1] not in (PACKET_BITS, PROTECTED_BITS):
-        raise ValueError(f"Packets must be an (n, {PACKET_BITS}) or (n, {PROTECTED_BITS}) "
-                         f"array of bits, not shape {bits.shape!r}")
-    protected = bits[:, -PROTECTED_BITS:]
-    if protected.dtype != np.uint8:
-        protected = protected.astype(np.uint8)
-    if protected.size and protected.max() > 1:
-        raise ValueError("Packet bits must be 0 or 1")
+    version = _check_version(version)
+    protected = _bit_rows(bits)[:, -PROTECTED_BITS:]
     n = protected.shape[0]
     status = np.full(n, OK, dtype=np.uint8)
 
@@ -129,20 +218,27 @@ def decode_packets(bits):
     status[~code_ok] = CODE
     status[bad_ecc] = ECC
     payloads = (data[:, :8].astype(np.uint64) << _BYTE_SHIFTS[None, :]).sum(axis=1, dtype=np.uint64)
+    if version == 2:
+        low = payloads & np.uint64((1 << V2_DATA_BITS) - 1)
+        check_ok = (payloads >> np.uint64(V2_DATA_BITS)) == _v2_check(low)
+        status[(status <= CORRECTED) & ~check_ok] = CHECK
+        payloads = low
     payloads[status > CORRECTED] = 0
     return payloads, status
 
 
-def decode_packet(bits):
+def decode_packet(bits, version=1):
     """Decode one packet of 123 bits (or the 107 after START).
 
     Returns ``(payload, status)``: ``payload`` an int, or ``None`` when the
     packet is dropped; ``status`` one of ``"ok" | "corrected" | "ecc" |
-    "code" | "crc"``.
+    "code" | "crc"`` (and ``"check"`` with ``version=2``).
     """
+    if isinstance(bits, (str, bytes)):
+        raise TypeError(f"Packet bits must be 0 or 1, not {bits!r}")
     bits = np.asarray(bits)
     if bits.ndim != 1:
         raise ValueError(f"A packet must be a 1-D array of bits, not shape {bits.shape!r}")
-    payloads, status = decode_packets(bits[None, :])
+    payloads, status = decode_packets(bits[None, :], version)
     st = STATUSES[int(status[0])]
     return (int(payloads[0]) if st in ("ok", "corrected") else None), st
