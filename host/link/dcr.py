@@ -10,6 +10,8 @@ way).
 
 import numpy as np
 
+from .packet import as_bits
+
 ACCEPT = 9
 OVERSAMPLING = 16
 
@@ -20,7 +22,9 @@ def recover(samples):
     Returns ``(bits, at)``: the bit values (uint8) and the index of the
     sample on which each was accepted.
     """
-    s = np.asarray(samples, dtype=np.uint8)
+    s = as_bits(samples, "Samples")
+    if s.ndim != 1:
+        raise ValueError(f"Samples must be a 1-D sequence, not shape {s.shape!r}")
     if s.size == 0:
         return np.zeros(0, np.uint8), np.zeros(0, np.int64)
     starts = np.concatenate([[0], np.nonzero(s[1:] != s[:-1])[0] + 1])

@@ -2,29 +2,60 @@
 
 import numpy as np
 
+from contract.checks import is_int
+
 from . import channel
 from .packet import PACKET_BITS, START_BITS
-from .receiver import Receiver
+from .receiver import Receiver, _check_start_tolerance
+from .timing import OVERSAMPLING, check_link_clock
 
 CHUNK = 256  # packets per simulated stretch of line
 
 
+def check_parameters(*, bit_rate, clk_hz, packets, ber, offset, jitter, start_tolerance, seed):
+    """Check a loopback's parameters (the model's and the gateware's run alike).
+
+    Raises ``TypeError`` / ``ValueError`` with the parameter named:
+    bit rate and clock positive integers with the 16x sample tick within
+    the clock, packets a positive integer, BER in [0, 1], clock offset
+    within +-20 % (what the line model represents), jitter in [0, 8)
+    samples, START tolerance 0 or 1, seed a non-negative integer.
+    """
+    check_link_clock(clk_hz, bit_rate, OVERSAMPLING)
+    if not is_int(packets) or packets <= 0:
+        raise (TypeError if not is_int(packets) else ValueError)(
+            f"Packet count must be a positive integer, not {packets!r}")
+    channel._check_probability("BER", ber)
+    channel.check_offset(offset)
+    channel.check_jitter(jitter)
+    _check_start_tolerance(start_tolerance)
+    if not is_int(seed) or seed < 0:
+        raise (TypeError if not is_int(seed) else ValueError)(
+            f"Seed must be a non-negative integer, not {seed!r}")
+
+
 def run(*, bit_rate=1_280_000, clk_hz=24_756_000, packets=1000, ber=0.0, offset=0.0, jitter=0.0,
-        start_tolerance=1, seed=1, progress=None):
+        start_tolerance=1, seed=1, progress=None, keep_latencies=False):
     """Send ``packets`` random payloads back to back and receive them.
 
     Returns a dict with ``packets, ok, corrected, dropped, undetected,
-    latency_us_mean, latency_us_max, bit_rate`` and the receiver counters.
-    Latency runs from the transmitter's latch to the receiver's ``valid``.
+    latency_us_mean, latency_us_max, bit_rate`` and the receiver counters
+    (``start_seen`` counts every START the receiver saw, false ones
+    included; ``false_starts`` those that were not a packet's).
+    Latency runs from the transmitter's latch to the receiver's ``valid``;
+    ``keep_latencies=True`` adds ``latencies_us``, a list, one per payload
+    received right.
     """
-    if not isinstance(packets, int) or packets <= 0:
-        raise ValueError(f"Packet count must be a positive integer, not {packets!r}")
+    check_parameters(bit_rate=bit_rate, clk_hz=clk_hz, packets=packets, ber=ber, offset=offset,
+                     jitter=jitter, start_tolerance=start_tolerance, seed=seed)
+    if progress is not None and not callable(progress):
+        raise TypeError(f"Progress must be a callable(packets done) or None, not {progress!r}")
     rng = np.random.default_rng(seed)
     rx = Receiver(clk_hz, bit_rate, start_tolerance)
     cps = clk_hz / (16 * bit_rate)
     period = 16 * cps / (1 + offset)  # receiver cycles per transmitted bit
     totals = {"packets": 0, "ok": 0, "corrected": 0, "undetected": 0, "start_seen": 0,
-              "ecc": 0, "code": 0, "crc": 0}
+              "false_starts": 0, "ecc": 0, "code": 0, "crc": 0}
     latencies = []
     done = 0
     while done < packets:
@@ -46,6 +77,13 @@ def run(*, bit_rate=1_280_000, clk_hz=24_756_000, packets=1000, ber=0.0, offset=
         latch = lead + (slot * PACKET_BITS + START_BITS) * period - 1.0 / (1 + offset)
         lat = (trace.packet_cycles - latch)[right] / clk_hz * 1e6
         latencies.append(lat)
+        # A START candidate (named by the last bit of its 123-bit window) is a
+        # packet's own when that bit is within a few bits of where the packet
+        # ends; any other is false (a window that looks like START).
+        pos = (trace.candidate_cycles - lead) / period - (PACKET_BITS - 1)
+        near = np.round(pos / PACKET_BITS)
+        real = (np.abs(pos - near * PACKET_BITS) < 3) & (near >= 0) & (near < n)
+        totals["false_starts"] += int(np.count_nonzero(~real))
         totals["packets"] += n
         totals["ok"] += int(np.count_nonzero(right & ~trace.corrected))
         totals["corrected"] += int(np.count_nonzero(right & trace.corrected))
@@ -66,4 +104,7 @@ def run(*, bit_rate=1_280_000, clk_hz=24_756_000, packets=1000, ber=0.0, offset=
     totals["offset"] = offset
     totals["jitter_samples"] = jitter
     totals["start_tolerance"] = start_tolerance
+    totals["seed"] = seed
+    if keep_latencies:
+        totals["latencies_us"] = lat.tolist()
     return totals

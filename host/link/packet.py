@@ -82,31 +82,55 @@ def _v2_check(data):
     return crc12_cdma2000_bits(rows).astype(np.uint64)
 
 
-def _bit_rows(bits):
-    """Received bits as a 2-D uint8 array; anything but exactly 0 or 1 is refused."""
+def as_bits(bits, what="Packet bits"):
+    """``bits`` as a uint8 array of the same shape, refusing anything not exactly 0 or 1.
+
+    Integers and bools are taken as they are, floats only if exactly 0.0 or
+    1.0: a cast first would turn 256 into 0 and 1.7 or NaN into 1.
+
+    Raises
+    ------
+    TypeError
+        A value is not a number (a string, ``None``).
+    ValueError
+        A value is a number other than 0 or 1.
+    """
+    if isinstance(bits, (str, bytes)):
+        raise TypeError(f"{what} must be 0 or 1, not {bits!r}")
     a = np.asarray(bits)
-    if a.ndim != 2 or a.shape[1] not in (PACKET_BITS, PROTECTED_BITS):
-        raise ValueError(f"Packets must be an (n, {PACKET_BITS}) or (n, {PROTECTED_BITS}) "
-                         f"array of bits, not shape {a.shape!r}")
     if a.dtype == np.uint8:
         if a.size and a.max() > 1:
-            raise ValueError(f"Packet bits must be 0 or 1, not {a.flat[np.argmax(a > 1)].item()!r}")
+            raise ValueError(f"{what} must be 0 or 1, not {a.flat[np.argmax(a > 1)].item()!r}")
         return a
     if a.dtype.kind == "b":
         return a.astype(np.uint8)
     if a.dtype.kind in "iuf":
         bad = (a != 0) & (a != 1)  # NaN is neither
         if bad.any():
-            raise ValueError(f"Packet bits must be 0 or 1, not {a.flat[np.argmax(bad)].item()!r}")
+            raise ValueError(f"{what} must be 0 or 1, not {a.flat[np.argmax(bad)].item()!r}")
         return a.astype(np.uint8)
     if a.dtype.kind == "O":
         for v in a.flat:
-            if not (isinstance(v, (bool, np.bool_)) or is_int(v) or isinstance(v, (float, np.floating))):
-                raise TypeError(f"Packet bits must be 0 or 1, not {v!r}")
+            if not (isinstance(v, (bool, np.bool_, float, np.floating)) or is_int(v)):
+                raise TypeError(f"{what} must be 0 or 1, not {v!r}")
             if v != 0 and v != 1:
-                raise ValueError(f"Packet bits must be 0 or 1, not {v!r}")
+                raise ValueError(f"{what} must be 0 or 1, not {v!r}")
         return a.astype(np.uint8)
-    raise TypeError(f"Packet bits must be 0 or 1, not {a.flat[0].item() if a.size else a!r}")
+    raise TypeError(f"{what} must be 0 or 1, not {a.flat[0].item() if a.size else a!r}")
+
+
+def _bit_rows(bits):
+    """Received packets as a 2-D uint8 array of exact bits."""
+    if isinstance(bits, (str, bytes)):
+        raise TypeError(f"Packet bits must be 0 or 1, not {bits!r}")
+    try:
+        shape = np.shape(bits)
+    except ValueError:  # ragged rows
+        shape = ("ragged",)
+    if len(shape) != 2 or shape[1] not in (PACKET_BITS, PROTECTED_BITS):
+        raise ValueError(f"Packets must be an (n, {PACKET_BITS}) or (n, {PROTECTED_BITS}) "
+                         f"array of bits, not shape {shape!r}")
+    return as_bits(bits)
 
 
 def encode_packets(payloads, version=1):

@@ -12,9 +12,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from contract.checks import is_int
+
 from . import dcr
-from .packet import PACKET_BITS, PROTECTED_BITS, START, START_BITS, STATUSES, decode_packets
-from .timing import strobe_cycles
+from .packet import PACKET_BITS, PROTECTED_BITS, START, START_BITS, STATUSES, as_bits, decode_packets
+from .timing import OVERSAMPLING, check_link_clock, strobe_cycles
 
 SYNC_STAGES = 2
 LATENCY = 4  # cycles from the last bit's bit.valid to packet.valid
@@ -42,13 +44,22 @@ class RxTrace:
     stats: dict = field(default_factory=dict)
 
 
+def _check_start_tolerance(start_tolerance):
+    if start_tolerance not in (0, 1) or isinstance(start_tolerance, bool) or not is_int(start_tolerance):
+        raise ValueError(f"START tolerance must be 0 or 1, not {start_tolerance!r}")
+    return int(start_tolerance)
+
+
 def find_candidates(bits, start_tolerance=0):
     """Indices ``k`` of the bits that complete a window whose head is START.
 
     The window before ``PACKET_BITS`` bits have arrived holds zeros, as the
     gateware's register does after reset.
     """
-    bits = np.asarray(bits, dtype=np.uint8)
+    _check_start_tolerance(start_tolerance)
+    bits = as_bits(bits, "Bits")
+    if bits.ndim != 1:
+        raise ValueError(f"Bits must be a 1-D sequence, not shape {bits.shape!r}")
     padded = np.concatenate([np.zeros(PACKET_BITS - 1, np.uint8), bits])
     if bits.size == 0:
         return np.zeros(0, np.int64), np.zeros((0, PROTECTED_BITS), np.uint8)
@@ -63,15 +74,14 @@ class Receiver:
     """Model of ``hdl.link.receiver.Receiver`` with the same parameters."""
 
     def __init__(self, clk_hz, bit_rate, start_tolerance=1):
-        if start_tolerance not in (0, 1) or isinstance(start_tolerance, bool):
-            raise ValueError(f"START tolerance must be 0 or 1, not {start_tolerance!r}")
-        self.clk_hz = clk_hz
-        self.bit_rate = bit_rate
-        self.start_tolerance = start_tolerance
+        self.clk_hz, self.bit_rate = check_link_clock(clk_hz, bit_rate, OVERSAMPLING)
+        self.start_tolerance = _check_start_tolerance(start_tolerance)
 
     def run(self, line):
         """Feed a line value per clock cycle (from cycle 0 out of reset)."""
-        line = np.asarray(line, dtype=np.uint8)
+        line = as_bits(line, "Line values")
+        if line.ndim != 1:
+            raise ValueError(f"The line must be a 1-D sequence of values, not shape {line.shape!r}")
         n = line.size
         synced = np.concatenate([np.zeros(SYNC_STAGES, np.uint8), line[:max(0, n - SYNC_STAGES)]])
         ticks = strobe_cycles(self.clk_hz, 16 * self.bit_rate, n)
@@ -84,7 +94,8 @@ class Receiver:
         ok = status <= 1
         stats = {"start_seen": int(k.size)}
         for i, name in enumerate(STATUSES):
-            stats[name] = int(np.count_nonzero(status == i))
+            if name in COUNTERS:  # the gateware's counters ("check" is format version 2's)
+                stats[name] = int(np.count_nonzero(status == i))
         cand_cycles = bit_cycles[k]
         return RxTrace(bit_cycles, bits, cand_cycles[ok] + LATENCY, payloads[ok], status[ok] == 1,
                        cand_cycles, status, stats)

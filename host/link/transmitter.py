@@ -8,8 +8,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from contract.checks import check_int, is_int
+
 from .packet import PACKET_BITS, START_BITS, encode_packets
-from .timing import nth_strobe, ratio
+from .timing import check_link_clock, nth_strobe, ratio
 
 
 @dataclass
@@ -25,9 +27,10 @@ class TxTrace:
 
 def free_running(clk_hz, bit_rate, payloads, n_cycles):
     """Back-to-back packets. ``payloads[i]`` is what is latched for packet ``i``."""
-    ratio(clk_hz, bit_rate)
-    payloads = np.asarray(payloads, dtype=np.uint64)
+    check_link_clock(clk_hz, bit_rate)
+    n_cycles = check_int(n_cycles, "Cycle count", minimum=0)
     bits = encode_packets(payloads).reshape(-1)
+    payloads = np.asarray(payloads, dtype=np.uint64)
     strobes = nth_strobe(clk_hz, bit_rate, np.arange(bits.size))
     line = np.zeros(n_cycles, dtype=np.uint8)
     # strobe k puts bit k on the line from strobes[k] + 1 until strobes[k+1]
@@ -54,7 +57,16 @@ def triggered(clk_hz, bit_rate, payload_at, triggers, n_cycles):
     triggers : iterable of int
         Cycles in which ``trigger`` is high.
     """
+    check_link_clock(clk_hz, bit_rate)
+    n_cycles = check_int(n_cycles, "Cycle count", minimum=0)
+    if not callable(payload_at):
+        raise TypeError(f"Payload source must be a callable(cycle) -> int, not {payload_at!r}")
     inc, mod = ratio(clk_hz, bit_rate)
+    triggers = list(np.asarray(triggers).ravel().tolist()) if isinstance(triggers, np.ndarray) \
+        else list(triggers)
+    for t in triggers:
+        if not is_int(t) or t < 0:
+            raise ValueError(f"Trigger cycles must be non-negative integers, not {t!r}")
     trig = set(int(t) for t in triggers)
     line = np.zeros(n_cycles, dtype=np.uint8)
     acc, tx, idle, index = 0, 0, True, PACKET_BITS - 1

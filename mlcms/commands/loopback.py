@@ -1,32 +1,94 @@
-"""``mlcms loopback``: the link end to end on the host model."""
+"""``mlcms loopback``: the link end to end on the host model (or the gateware)."""
 
 import json
+import sys
+
+from ..cli import UsageError
+
+#: Keys only the gateware run has (the rest are the model's, on both paths).
+HDL_KEYS = ("hdl_bit_errors_injected", "hdl_latency_cycles_mean", "hdl_latency_cycles_max",
+            "hdl_simulator")
 
 
 def add_arguments(p):
-    p.add_argument("--bit-rate", type=int, default=1_280_000, help="bit/s (default 1280000)")
+    p.add_argument("--bit-rate", type=int, default=1_280_000,
+                   help="bit/s (default 1280000; at most clock / 16, the receiver's sample tick)")
     p.add_argument("--clk-hz", type=int, default=24_756_000, help="receiver clock, Hz (default 24756000)")
     p.add_argument("--packets", type=int, default=None,
                    help="packets to send (default 2000 on the model, 100 with --hdl)")
-    p.add_argument("--ber", type=float, default=0.0, help="independent bit error rate")
-    p.add_argument("--offset", type=float, default=0.0, help="transmitter clock offset, e.g. 0.01 = +1 %%")
-    p.add_argument("--jitter", type=float, default=0.0, help="peak edge jitter, receiver samples")
+    p.add_argument("--ber", type=float, default=0.0, help="independent bit error rate, 0..1")
+    p.add_argument("--offset", type=float, default=0.0,
+                   help="transmitter clock offset, e.g. 0.01 = +1 %%; within +-0.2 (the line model's "
+                        "range; the receiver itself keeps bits right only within about +-4 %%, "
+                        "less with jitter: docs/link.md)")
+    p.add_argument("--jitter", type=float, default=0.0,
+                   help="peak edge jitter, receiver samples, 0 <= jitter < 8")
     p.add_argument("--start-tolerance", type=int, default=1, choices=(0, 1),
                    help="accept a START with one wrong bit (1, the default) or exact only (0, the thesis)")
-    p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p.add_argument("--seed", type=int, default=1, help="random seed, a non-negative integer")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object instead of a table (the same keys on both paths; "
+                        "--hdl adds the hdl_* keys)")
     p.add_argument("--hdl", action="store_true",
                    help="run on the simulated gateware (Verilator, or SIM=icarus) instead of the model")
 
 
-def run(args):
+def check(args):
+    """Every argument, both paths alike, before any work.
+
+    The checks are the model's own (``host.link.loopback.check_parameters``),
+    one argument at a time so that the error names the option.
+    """
+    from host.link import channel, loopback, receiver, timing
+
     if args.packets is None:
         args.packets = 100 if args.hdl else 2000
+
+    def positive(value, what):
+        if value <= 0:
+            raise ValueError(f"{what} must be a positive integer, not {value!r}")
+
+    def seed(value):
+        if value < 0:
+            raise ValueError(f"Seed must be a non-negative integer, not {value!r}")
+
+    for flag, test in (
+        ("--clk-hz", lambda: positive(args.clk_hz, "Clock frequency")),
+        ("--bit-rate", lambda: positive(args.bit_rate, "Bit rate")),
+        ("--bit-rate", lambda: timing.check_link_clock(args.clk_hz, args.bit_rate, timing.OVERSAMPLING)),
+        ("--packets", lambda: positive(args.packets, "Packet count")),
+        ("--ber", lambda: channel._check_probability("BER", args.ber)),
+        ("--offset", lambda: channel.check_offset(args.offset)),
+        ("--jitter", lambda: channel.check_jitter(args.jitter)),
+        ("--start-tolerance", lambda: receiver._check_start_tolerance(args.start_tolerance)),
+        ("--seed", lambda: seed(args.seed)),
+    ):
+        try:
+            test()
+        except (TypeError, ValueError) as e:
+            raise UsageError(f"argument {flag}: {e}") from None
+    # and all of them together, as the model will
+    loopback.check_parameters(bit_rate=args.bit_rate, clk_hz=args.clk_hz, packets=args.packets,
+                              ber=args.ber, offset=args.offset, jitter=args.jitter,
+                              start_tolerance=args.start_tolerance, seed=args.seed)
+    if args.hdl:
+        _check_simulator()
+
+
+def _check_simulator():
+    """A missing simulator is one line, not a traceback."""
     try:
-        r = run_hdl(args) if args.hdl else run_model(args)
-    except (ValueError, TypeError) as e:
-        print(f"error: {e}")
-        return 2
+        from sim import runner
+
+        runner.simulator()
+    except ImportError as e:
+        raise UsageError(f"--hdl needs the simulation harness, which is missing here ({e})") from None
+    except Exception as e:  # SimulatorMissing, or a bad SIM value
+        raise UsageError(f"--hdl needs a simulator: {e}") from None
+
+
+def run(args):
+    r = run_hdl(args) if args.hdl else run_model(args)
     if args.json:
         print(json.dumps(r, sort_keys=True))
         return 0
@@ -48,7 +110,6 @@ def run_model(args):
 
 def run_hdl(args, quiet=None):
     """The same loopback on the generated Verilog of both cores."""
-    import sys
     import tempfile
     from pathlib import Path
 
@@ -97,13 +158,19 @@ def run_hdl(args, quiet=None):
                 lat_max = max(lat_max or 0.0, r["latency_cycles_max"])
             b.update(n)
     cycle_us = 1e6 / args.clk_hz
+    total["hdl_bit_errors_injected"] = total.pop("bit_errors_injected")
     total.update({
-        "latency_cycles_mean": lat_sum / seen if seen else None, "latency_cycles_max": lat_max,
+        "hdl_latency_cycles_mean": lat_sum / seen if seen else None, "hdl_latency_cycles_max": lat_max,
         "latency_us_mean": lat_sum / seen * cycle_us if seen else None,
         "latency_us_max": lat_max * cycle_us if lat_max is not None else None,
         "bit_rate": args.bit_rate, "ber": args.ber, "offset": args.offset,
         "jitter_samples": args.jitter, "clk_hz": args.clk_hz,
-        "start_tolerance": args.start_tolerance, "simulated": True,
+        "start_tolerance": args.start_tolerance, "seed": args.seed,
+        # The gateware bench counts STARTs but not where they were: every
+        # START beyond one per packet sent is false, so this is a lower bound
+        # (exact on a line that loses no START).
+        "false_starts": max(0, total["start_seen"] - total["packets"]),
+        "hdl_simulator": runner.simulator(),
     })
     return total
 
@@ -111,17 +178,23 @@ def run_hdl(args, quiet=None):
 def format_table(r):
     lat = ("-" if r["latency_us_mean"] is None
            else f"{r['latency_us_mean']:.2f} us mean, {r['latency_us_max']:.2f} us max")
+    hdl = "hdl_simulator" in r
+    false = f"{r['false_starts']}{' at least' if hdl else ''}"
     rows = [
         ("bit rate", f"{r['bit_rate'] / 1e6:.3f} Mbit/s on a {r['clk_hz'] / 1e6:.3f} MHz clock"),
         ("channel", f"BER {r['ber']:g}, offset {r['offset'] * 100:+.2f} %, jitter {r['jitter_samples']:g} samples"),
         ("packets sent", r["packets"]),
         ("received ok", r["ok"]),
         ("received corrected", r["corrected"]),
-        ("dropped", f"{r['dropped']} ({100 * r['dropped'] / r['packets']:.3f} %)"),
+        ("dropped (lost packets)", f"{r['dropped']} ({100 * r['dropped'] / r['packets']:.3f} %)"),
         ("undetected (wrong payload)", r["undetected"]),
-        ("receiver drops ecc/code/crc", f"{r['ecc']} / {r['code']} / {r['crc']}"),
-        ("START seen", r["start_seen"]),
+        ("decodes dropped ecc/code/crc", f"{r['ecc']} / {r['code']} / {r['crc']} (false STARTs included)"),
+        ("START seen", f"{r['start_seen']} (the packets' own and false STARTs)"),
+        ("false STARTs", f"{false}: windows that look like START; each is decoded and dropped, "
+                         "no packet is lost for it"),
         ("latency latch -> valid", lat),
     ]
+    if hdl:
+        rows.append(("simulated on", r["hdl_simulator"]))
     w = max(len(k) for k, _ in rows)
     return "\n".join(f"  {k:<{w}}  {v}" for k, v in rows)

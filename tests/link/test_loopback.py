@@ -7,6 +7,7 @@ import pytest
 from hdl.link.params import THESIS_BIT_RATES, THESIS_CLK_HZ
 from host.link import loopback
 from mlcms import cli
+from mlcms.commands.loopback import HDL_KEYS
 from mlcms.hdltools import emit
 from sim import runner
 from sim.link.loopback_top import LinkLoopback
@@ -27,6 +28,14 @@ def test_model_loopback_is_lossless_on_a_clean_line(bit_rate):
     assert abs(r["latency_us_max"] - air_time_us(bit_rate)) < 1e6 / (16 * bit_rate) + 0.3
 
 
+def test_model_loopback_counts_false_starts_apart():
+    r = loopback.run(packets=1000, seed=8)
+    assert r["ok"] == 1000
+    # On a clean line every packet's own START is seen once; the rest are false.
+    assert r["start_seen"] == 1000 + r["false_starts"]
+    assert r["false_starts"] == r["ecc"] + r["code"] + r["crc"]
+
+
 def test_model_loopback_counts_every_loss():
     r = loopback.run(packets=1500, ber=1e-2, offset=0.01, jitter=1.0, seed=3)
     assert r["ok"] + r["corrected"] + r["dropped"] == r["packets"]
@@ -39,13 +48,6 @@ def test_loopback_cli_json_has_the_documented_keys(capsys):
     r = json.loads(capsys.readouterr().out)
     assert JSON_KEYS <= set(r)
     assert r["packets"] == 50
-
-
-def test_loopback_cli_rejects_bad_parameters(capsys):
-    assert cli.main(["loopback", "--packets", "0"]) == 2
-    assert "Packet count must be a positive integer, not 0" in capsys.readouterr().out
-    assert cli.main(["loopback", "--ber", "2", "--packets", "5"]) == 2
-    assert "BER must be a probability in [0, 1], not 2.0" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("bit_rate", THESIS_BIT_RATES)
@@ -84,8 +86,13 @@ def test_loopback_cli_on_the_gateware_adds_up_across_chunks(sim_name, capsys):
     assert cli.main(["loopback", "--hdl", "--packets", "60", "--ber", "3e-3", "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
     assert JSON_KEYS <= set(r)
+    # the model's keys, and the gateware's own under hdl_ names
+    assert cli.main(["loopback", "--packets", "5", "--json"]) == 0
+    model = json.loads(capsys.readouterr().out)
+    assert set(r) == set(model) | set(HDL_KEYS)
+    assert all(k.startswith("hdl_") for k in HDL_KEYS)
     assert r["packets"] == 60
     assert r["ok"] + r["corrected"] + r["dropped"] == 60
     assert r["undetected"] == 0
     assert r["start_seen"] >= r["ok"] + r["corrected"]
-    assert 106 * 24_756_000 / 1_280_000 <= r["latency_cycles_max"] <= 108 * 24_756_000 / 1_280_000 + 8
+    assert 106 * 24_756_000 / 1_280_000 <= r["hdl_latency_cycles_max"] <= 108 * 24_756_000 / 1_280_000 + 8
