@@ -1,0 +1,125 @@
+"""Frequency-domain analysis of the loop: margins, Nyquist, FRFs, spectra.
+
+The open loop seen by the controller is
+
+    L(f) = C(e^{j w T}) ZOH(f) e^{-j w tau_c} E[e^{-j w d}] A(f) P(f)
+
+with ``ZOH`` the controller's hold, ``tau_c`` its computation time, ``d`` the
+loop's added delay per sample (both links; its characteristic function over
+the simulated samples, so the link's jitter lowers the gain at high
+frequency as an FRF measurement would see it), ``A P`` amplifier and plant.
+"""
+
+import math
+
+import numpy as np
+
+#: Frequency grid for margins, Hz.
+GRID = np.geomspace(0.5, 4000.0, 6000)
+
+
+def hold(f, fs):
+    """Zero-order hold of a controller at ``fs``: ``(1 - e^{-j w T}) / (j w T)``."""
+    w = 2 * np.pi * np.asarray(f, dtype=float)
+    T = 1.0 / fs
+    return (1 - np.exp(-1j * w * T)) / (1j * w * T)
+
+
+def delay_response(f, delays):
+    """``E[e^{-j w d}]`` over the delay samples ``delays`` (s) at frequencies ``f``."""
+    d = np.asarray(delays, dtype=float).ravel()
+    if d.size == 0:
+        return np.ones(np.shape(f), dtype=complex)
+    vals, counts = np.unique(np.round(d * 1e7) / 1e7, return_counts=True)  # 0.1 us bins
+    w = 2 * np.pi * np.asarray(f, dtype=float)[..., None]
+    return (np.exp(-1j * w * vals) * counts).sum(axis=-1) / counts.sum()
+
+
+def margins(L, grid=GRID):
+    """Crossover, phase margin, gain margin and peak sensitivity of ``L`` (callable of f).
+
+    The crossover is the first 0 dB crossing from above; the gain margin is
+    read at the first phase crossing of -180 deg above it (the loop has a
+    triple integrator at low frequency, so the phase starts near -270 deg).
+    """
+    Lf = L(grid)
+    mag = np.abs(Lf)
+    ph = np.degrees(np.unwrap(np.angle(Lf)))
+    # bring the low-frequency phase to around -270 deg (the unwrap may start a turn off)
+    ph -= 360 * np.round((ph[0] + 270) / 360)
+    below = np.nonzero((mag[:-1] >= 1) & (mag[1:] < 1))[0]
+    if below.size == 0:
+        return {"bandwidth_hz": float("nan"), "phase_margin_deg": float("nan"),
+                "gain_margin_db": float("nan"), "peak_sensitivity_db": float("nan")}
+    i = below[0]
+    lg = np.log(grid)
+    x = (0 - np.log(mag[i])) / (np.log(mag[i + 1]) - np.log(mag[i]))
+    fc = math.exp(lg[i] + x * (lg[i + 1] - lg[i]))
+    pm = 180 + ph[i] + x * (ph[i + 1] - ph[i])
+    cross = np.nonzero((ph[i:-1] > -180) & (ph[i + 1:] <= -180))[0]
+    if cross.size:
+        j = cross[0] + i
+        y = (-180 - ph[j]) / (ph[j + 1] - ph[j])
+        gm = -20 * math.log10(math.exp(np.log(mag[j]) + y * (np.log(mag[j + 1]) - np.log(mag[j]))))
+        f180 = math.exp(lg[j] + y * (lg[j + 1] - lg[j]))
+    else:
+        gm, f180 = float("inf"), float("nan")
+    if pm <= 0:
+        gm = min(gm, 0.0)
+    ms = 20 * math.log10(np.max(1 / np.abs(1 + Lf)))
+    return {"bandwidth_hz": fc, "phase_margin_deg": float(pm), "gain_margin_db": float(gm),
+            "phase_crossover_hz": f180, "peak_sensitivity_db": ms}
+
+
+def estimate_frf(u, y, fs, lines_hz, period_samples, skip_periods=1):
+    """FRF ``Y/U`` at the excited lines from a periodic excitation (averaged over periods).
+
+    ``u`` and ``y`` are sampled at ``fs``; the first ``skip_periods`` are the transient.
+    """
+    n = period_samples
+    k = len(u) // n
+    U = np.fft.rfft(np.reshape(u[:k * n], (k, n))[skip_periods:], axis=1).mean(axis=0)
+    Y = np.fft.rfft(np.reshape(y[:k * n], (k, n))[skip_periods:], axis=1).mean(axis=0)
+    bins = np.rint(np.asarray(lines_hz) * n / fs).astype(int)
+    return Y[bins] / U[bins]
+
+
+def delay_from_phase(f, frf, frf_ref, fmax=None):
+    """Added delay (s) read from the phase difference of two FRFs: least squares of
+    ``-d(phase)/d(w)`` through the origin over ``f <= fmax``."""
+    f = np.asarray(f, dtype=float)
+    keep = f <= (fmax if fmax else f.max())
+    dphi = np.unwrap(np.angle(frf[keep] / frf_ref[keep]))
+    w = 2 * np.pi * f[keep]
+    return float(-(w @ dphi) / (w @ w)), -dphi / w
+
+
+def spectrum(x, fs):
+    """One-sided amplitude spectrum (Hann window, amplitude-correct for lines)."""
+    x = np.asarray(x, dtype=float)
+    x = x - x.mean()
+    win = np.hanning(x.size)
+    X = np.fft.rfft(x * win) * 2 / win.sum()
+    return np.fft.rfftfreq(x.size, 1 / fs), np.abs(X)
+
+
+def line_above_floor(freq, amp, f0, half_width=25.0, floor_band=400.0):
+    """Amplitude of the strongest bin within ``f0 +- half_width`` and the noise floor
+    (median over ``f0 +- floor_band``, the line's own bins excluded); in dB."""
+    near = np.abs(freq - f0) <= half_width
+    band = (np.abs(freq - f0) <= floor_band) & ~near
+    if not near.any() or not band.any():
+        return float("nan"), float("nan"), float("nan")
+    i = np.argmax(np.where(near, amp, -1))
+    floor = float(np.median(amp[band]))
+    return float(freq[i]), float(amp[i]), 20 * math.log10(amp[i] / floor) if floor > 0 else float("inf")
+
+
+def beat_lines(f_link, f_ctrl, count=2):
+    """Difference frequency of two samplers and its aliased harmonics (as seen at ``f_ctrl``)."""
+    diff = abs(f_link - f_ctrl)
+    out = []
+    for h in range(1, count + 1):
+        f = (h * diff) % f_ctrl
+        out.append(min(f, f_ctrl - f))
+    return out
