@@ -244,8 +244,9 @@ def decode_packets(bits, version=1):
     payloads = (data[:, :8].astype(np.uint64) << _BYTE_SHIFTS[None, :]).sum(axis=1, dtype=np.uint64)
     if version == 2:
         low = payloads & np.uint64((1 << V2_DATA_BITS) - 1)
-        check_ok = (payloads >> np.uint64(V2_DATA_BITS)) == _v2_check(low)
-        status[(status <= CORRECTED) & ~check_ok] = CHECK
+        passed = np.nonzero(status <= CORRECTED)[0]  # only these need the check
+        bad = (payloads[passed] >> np.uint64(V2_DATA_BITS)) != _v2_check(low[passed])
+        status[passed[bad]] = CHECK
         payloads = low
     payloads[status > CORRECTED] = 0
     return payloads, status
