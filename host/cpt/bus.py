@@ -9,7 +9,7 @@ the result against the closed form ``V(t) = sqrt(V0^2 - 2 P t / C)``.
 
 What the secondary delivers comes from the circuit, not from a constant: a
 diode bridge into the stiff bus loads the tuned secondary with
-``RL = 8 / pi^2 * V_bus / I_dc`` (:func:`host.cpt.circuit.rectifier_load`), so
+``RL = 8 / pi^2 * V_bus / I_dc``, so
 the received and drawn powers follow from eqs. 3.2-3.5 for the bus voltage,
 the coupling and the source voltage (:class:`Receiver`). Shorting the
 secondary sets ``RL = 0``: nothing reaches the bus, and the source still draws
@@ -22,10 +22,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from .circuit import Coil, SeriesSeries
+from contract.checks import check_bool, check_choice, check_real
+
+from .buffer import BufferController
+from .circuit import Coil, SeriesSeries, check_coupling
 
 __all__ = ["operating_point", "Receiver", "prototype_receiver", "BusResult", "simulate_bus",
-           "buffer_switch", "deadtime_drop",
+           "buffer_switch", "bus_after_dead_time",
            "min_capacitance_constant_load"]
 
 _FUND = 2 * math.sqrt(2) / math.pi   # RMS fundamental of a unit square / mean of a rectified unit sine
@@ -47,11 +50,15 @@ def operating_point(circuit, supply_rms, bus_voltage, coupling):
     bus_voltage : float, V
     coupling : float
     """
-    c = circuit.with_(coupling=coupling)
+    if not isinstance(circuit, SeriesSeries):
+        raise TypeError(f"Circuit must be a SeriesSeries, not {circuit!r}")
+    supply_rms = check_real(supply_rms, "Supply voltage", minimum=0)
+    bus_voltage = check_real(bus_voltage, "Bus voltage")
+    c = circuit.with_(coupling=check_coupling(coupling))
     target = _FUND * bus_voltage
 
     def g(rl):
-        _, i2 = c.with_(load=rl).phasors(supply_rms)
+        _, i2 = c.solve(supply_rms, rl)
         return abs(i2) * rl - target
 
     hi = 1e6
@@ -63,6 +70,17 @@ def operating_point(circuit, supply_rms, bus_voltage, coupling):
     rl = brentq(g, 1e-9, hi, xtol=1e-12, rtol=1e-12)
     p_in, p_out = c.with_(load=rl).powers(supply_rms)
     return p_out, p_in
+
+
+def _grid(values, what):
+    rule = f"{what} must be a 1-D increasing array of at least 2 finite numbers, not {values!r}"
+    try:
+        g = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(rule) from None
+    if g.ndim != 1 or len(g) < 2 or not np.isfinite(g).all() or not (np.diff(g) > 0).all():
+        raise ValueError(rule)
+    return g
 
 
 class Receiver:
@@ -82,10 +100,14 @@ class Receiver:
     """
 
     def __init__(self, circuit, supply_rms, v_grid=None, k_grid=None):
+        if not isinstance(circuit, SeriesSeries):
+            raise TypeError(f"Circuit must be a SeriesSeries, not {circuit!r}")
         self.circuit = circuit
-        self.supply_rms = float(supply_rms)
-        self.v_grid = np.linspace(30.0, 66.0, 73) if v_grid is None else np.asarray(v_grid, float)
-        self.k_grid = np.linspace(0.10, 0.34, 49) if k_grid is None else np.asarray(k_grid, float)
+        self.supply_rms = check_real(supply_rms, "Supply voltage", minimum=0)
+        self.v_grid = _grid(np.linspace(30.0, 66.0, 73) if v_grid is None else v_grid, "Voltage grid")
+        self.k_grid = _grid(np.linspace(0.10, 0.34, 49) if k_grid is None else k_grid, "Coupling grid")
+        if not (self.k_grid[0] >= 0 and self.k_grid[-1] < 1):
+            raise ValueError(f"Coupling grid must lie in [0, 1), not {k_grid!r}")
         rx = np.empty((len(self.k_grid), len(self.v_grid)))
         dr = np.empty_like(rx)
         for i, k in enumerate(self.k_grid):
@@ -113,7 +135,16 @@ class Receiver:
         return a + (b - a) * fk
 
     def __call__(self, bus_voltage, coupling, shorted=False):
-        """Tabulated ``(P_received, P_drawn)`` (W), bilinear in ``V`` and ``k``."""
+        """Tabulated ``(P_received, P_drawn)`` (W), bilinear in ``V`` and ``k``.
+
+        Outside the grids the nearest edge is held (no extrapolation).
+        """
+        if not (type(bus_voltage) is float and math.isfinite(bus_voltage)     # fast path:
+                and type(coupling) is float and 0 <= coupling < 1              # once per bus
+                and (shorted is True or shorted is False)):                    # sample
+            bus_voltage = check_real(bus_voltage, "Bus voltage")
+            coupling = check_coupling(coupling)
+            check_bool(shorted, "Shorted")
         if shorted:
             return 0.0, float(np.interp(coupling, self.k_grid, self._idle))
         return (float(self._lerp2(self._rx, bus_voltage, coupling)),
@@ -128,7 +159,24 @@ def prototype_receiver(drawn_power=140.0, coupling=0.20, bus_voltage=58.0):
     the thesis lists only the test setup's secondary, table 3.3). The source is
     set so that charging a ``bus_voltage`` bus at ``coupling`` draws
     ``drawn_power`` (140 W: the peak input power measured in ch. 7.5.3).
+
+    The 49 uH / 0.3 ohm secondary is table 3.3's, the ch. 3.3 test setup's
+    (table 3.2 geometry, 130 mm wide). Ch. 4.4 replaced that geometry for the
+    final prototype (115 mm wide, bundle 27.5 mm, r1 2.5 mm, r2 30 mm) and the
+    thesis gives no inductance or resistance for the replacement, so the old
+    coil stands in for it.
+
+    Raises
+    ------
+    ValueError
+        A bad parameter, or no source voltage up to 2 kV RMS draws
+        ``drawn_power``.
     """
+    drawn_power = check_real(drawn_power, "Drawn power", minimum=0, above=True)
+    coupling = check_coupling(coupling)
+    if coupling == 0:
+        raise ValueError("Coupling must be a number in (0, 1), not 0.0")
+    bus_voltage = check_real(bus_voltage, "Bus voltage", minimum=0, above=True)
     f0 = 158e3
     circuit = SeriesSeries(Coil.tuned(1.0e-3, 1.0 + 7.0, f0), Coil.tuned(49e-6, 0.3, f0),
                            coupling, 10.0, f0)
@@ -136,6 +184,9 @@ def prototype_receiver(drawn_power=140.0, coupling=0.20, bus_voltage=58.0):
     def excess(v1):
         return operating_point(circuit, v1, bus_voltage, coupling)[1] - drawn_power
 
+    if excess(1.0) > 0 or excess(2000.0) < 0:
+        raise ValueError(f"Drawn power must be reachable with a 1 V..2 kV RMS source at coupling "
+                         f"{coupling!r} and {bus_voltage!r} V, not {drawn_power!r}")
     v1 = brentq(excess, 1.0, 2000.0, xtol=1e-6)
     return Receiver(circuit, v1)
 
@@ -171,6 +222,7 @@ class BusResult:
 
     def energy(self, which):
         """Energy of ``"p_rx"``, ``"p_drawn"`` or ``"p_load"`` over the run, J."""
+        check_choice(which, "Trace", ("p_rx", "p_drawn", "p_load"))
         return float(np.sum(getattr(self, which)) * self.dt)
 
 
@@ -208,12 +260,21 @@ def simulate_bus(duration, dt, load, capacitance=10e-3, v0=58.0, v_low=57.5, v_h
     -------
     BusResult
     """
-    if not capacitance > 0:
-        raise ValueError(f"Capacitance must be a positive number, not {capacitance!r}")
-    if not dt > 0:
-        raise ValueError(f"Time step must be a positive number, not {dt!r}")
+    dt = check_real(dt, "Time step", minimum=0, above=True)
+    duration = check_real(duration, "Duration", minimum=dt)
+    capacitance = check_real(capacitance, "Capacitance", minimum=0, above=True)
+    v0 = check_real(v0, "Start voltage", minimum=0)
+    v_low = check_real(v_low, "Lower threshold", minimum=0)
+    v_high = check_real(v_high, "Upper threshold", minimum=v_low, above=True)
+    if not callable(load):
+        load = check_real(load, "Load", minimum=0)
+    for name, f in (("Receiver", receiver), ("Primary", primary), ("Coupling", coupling),
+                    ("Switch", switch)):
+        if f is not None and not callable(f):
+            raise TypeError(f"{name} must be a callable or None, not {f!r}")
+    check_bool(shorted0, "Initial switch state")
     n = int(round(duration / dt))
-    load_of = load if callable(load) else (lambda t, _p=float(load): _p)
+    load_of = load if callable(load) else (lambda t, _p=load: _p)
     primary_of = primary or (lambda i, t: 0)
     k_of = coupling or (lambda t, idx: 0.2)
     energy = 0.5 * capacitance * v0 * v0
@@ -257,17 +318,30 @@ def buffer_switch(controller):
     ----------
     controller : host.cpt.buffer.BufferController
     """
+    if not isinstance(controller, BufferController):
+        raise TypeError(f"Controller must be a BufferController, not {controller!r}")
+
     def switch(v):
         return controller.step(True, controller.code(v)).shorted
     return switch
 
 
-def deadtime_drop(power, dead_time, capacitance=10e-3, v0=58.0, dt=10e-6):
+def bus_after_dead_time(power, dead_time, capacitance=10e-3, v0=58.0, dt=10e-6):
     """Bus voltage at the end of a hand-over with nothing received, V.
 
     Simulated with :func:`simulate_bus` (no receiver) for ``dead_time`` seconds
-    at a constant ``power`` (W).
+    at a constant ``power`` (W). The bus cannot go below 0 V.
+
+    Parameters
+    ----------
+    power : float, W
+    dead_time : float, s (at least one ``dt``)
+    capacitance : float, F
+    v0 : float, V
+    dt : float, s
     """
+    dt = check_real(dt, "Time step", minimum=0, above=True)
+    dead_time = check_real(dead_time, "Dead time", minimum=dt)
     r = simulate_bus(dead_time, dt, power, capacitance=capacitance, v0=v0, receiver=None)
     return float(r.v[-1])
 
@@ -277,6 +351,8 @@ def min_capacitance_constant_load(power, dead_time, v_start, v_limit):
     dead time of ``dead_time`` (s) at ``power`` (W), starting at ``v_start`` (V):
     ``C = 2 P t / (v_start^2 - v_limit^2)``.
     """
-    if not v_start > v_limit:
-        raise ValueError(f"Start voltage must exceed the limit, not {v_start!r} <= {v_limit!r}")
+    power = check_real(power, "Power", minimum=0)
+    dead_time = check_real(dead_time, "Dead time", minimum=0)
+    v_limit = check_real(v_limit, "Voltage limit", minimum=0)
+    v_start = check_real(v_start, "Start voltage", minimum=v_limit, above=True)
     return 2.0 * power * dead_time / (v_start ** 2 - v_limit ** 2)

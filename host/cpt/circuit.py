@@ -7,7 +7,7 @@ and a load ``RL``. All quantities are RMS phasors at the drive frequency.
 
 Two levels are offered:
 
-* the thesis' closed forms (eqs. 3.7, 3.10, 3.12-3.19), valid when both
+* the thesis' closed forms (eqs. 3.7, 3.10, 3.12, 3.15-3.17, 3.19), valid when both
   circuits are tuned to the drive frequency (eqs. 3.6 and 3.9);
 * :meth:`SeriesSeries.phasors`, the full complex solution of eqs. 3.2-3.3 at
   any frequency, which the closed forms are checked against and which the
@@ -17,29 +17,42 @@ Two levels are offered:
 import math
 from dataclasses import dataclass, replace
 
+from contract.checks import check_choice, check_int, check_real, is_real
+
 __all__ = [
     "Coil",
     "SeriesSeries",
     "resonant_capacitance",
+    "check_coupling",
     "TABLE_3_3_PRIMARIES",
     "TABLE_3_3_SECONDARY",
-    "TABLE_3_3_CAPACITANCES",
     "table_3_3",
-    "rectifier_load",
 ]
 
 
 def _positive(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 \
-            or not math.isfinite(value):
-        raise ValueError(f"{name} must be a positive number, not {value!r}")
-    return float(value)
+    return check_real(value, name, minimum=0, above=True)
 
 
 def _non_negative(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0 \
-            or not math.isfinite(value):
-        raise ValueError(f"{name} must be a non-negative number, not {value!r}")
+    return check_real(value, name, minimum=0)
+
+
+def check_coupling(value, what="Coupling"):
+    """Check a coupling factor ``0 <= k < 1``; return it as ``float``.
+
+    Raises
+    ------
+    TypeError
+        ``value`` is not a real number.
+    ValueError
+        ``value`` is NaN or outside ``[0, 1)``.
+    """
+    rule = f"{what} must be a number in [0, 1), not {value!r}"
+    if not is_real(value):
+        raise TypeError(rule)
+    if not 0 <= value < 1:
+        raise ValueError(rule)
     return float(value)
 
 
@@ -87,13 +100,10 @@ class Coil:
         """A coil whose capacitor resonates at ``frequency`` (Hz)."""
         return cls(inductance, resistance, resonant_capacitance(inductance, frequency))
 
-    @property
-    def resonance(self):
-        """Resonant frequency, Hz."""
-        return 1.0 / (2 * math.pi * math.sqrt(self.inductance * self.capacitance))
-
     def reactance(self, frequency):
         """``omega L - 1 / (omega C)`` at ``frequency`` (Hz), ohm."""
+        if not (type(frequency) is float and 0 < frequency < math.inf):   # fast path: hot loops
+            frequency = _positive("Frequency", frequency)
         w = 2 * math.pi * frequency
         return w * self.inductance - 1.0 / (w * self.capacitance)
 
@@ -107,10 +117,11 @@ TABLE_3_3_PRIMARIES = (
     (944e-6, 5.7, 190e3),
     (878e-6, 5.1, 189e3),
 )
-#: Table 3.3: the secondary (49 uH, 0.3 ohm, 14.1 nF, 191 kHz).
+#: Table 3.3: the secondary of the ch. 3.3 test setup (49 uH, 0.3 ohm,
+#: 14.1 nF, 191 kHz), with the table 3.2 geometry (130 mm wide). Ch. 4.4
+#: replaced that geometry for the final prototype (115 mm, bundle 27.5 mm,
+#: r1 2.5 mm, r2 30 mm) and gives no inductance or resistance for it.
 TABLE_3_3_SECONDARY = (49e-6, 0.3, 191e3)
-#: Table 3.3's listed capacitances, F (for the consistency check in the tests).
-TABLE_3_3_CAPACITANCES = (0.73e-9, 0.76e-9, 0.82e-9, 14.1e-9)
 
 
 @dataclass(frozen=True)
@@ -135,9 +146,10 @@ class SeriesSeries:
     frequency: float
 
     def __post_init__(self):
-        if isinstance(self.coupling, bool) or not isinstance(self.coupling, (int, float)) \
-                or not 0 <= self.coupling < 1:
-            raise ValueError(f"Coupling must be a number in [0, 1), not {self.coupling!r}")
+        for name in ("primary", "secondary"):
+            if not isinstance(getattr(self, name), Coil):
+                raise TypeError(f"{name.capitalize()} must be a Coil, not {getattr(self, name)!r}")
+        check_coupling(self.coupling)
         _non_negative("Load", self.load)
         _positive("Frequency", self.frequency)
 
@@ -180,8 +192,22 @@ class SeriesSeries:
 
     def phasors(self, v1):
         """RMS phasors ``(I1, I2)`` for a source of RMS voltage ``v1`` (V), A."""
-        i1 = v1 / self.z1
-        return i1, self.gain * i1
+        return self.solve(check_real(v1, "Source voltage"), self.load)
+
+    def solve(self, v1, load):
+        """``(I1, I2)`` (A) of :meth:`phasors` with the load replaced by ``load`` (ohm).
+
+        Unchecked: for inner loops (a rectifier's load search) that would
+        otherwise build a circuit per trial load.
+        """
+        w = self.omega
+        wm = w * self.mutual
+        s = self.secondary
+        z2 = complex(s.resistance + load, w * s.inductance - 1.0 / (w * s.capacitance))
+        p = self.primary
+        z1 = complex(p.resistance, w * p.inductance - 1.0 / (w * p.capacitance)) + wm * wm / z2
+        i1 = v1 / z1
+        return i1, 1j * wm / z2 * i1
 
     def powers(self, v1):
         """``(P_in, P_out)`` for RMS source voltage ``v1``, W (eqs. 3.13-3.14).
@@ -198,6 +224,8 @@ class SeriesSeries:
         (peak ``4 amplitude / (n pi)``) up to ``harmonics``: the steady state the
         transient model must settle to, computed without integrating anything.
         """
+        amplitude = check_real(amplitude, "Square-wave amplitude")
+        harmonics = check_int(harmonics, "Harmonics", minimum=1)
         p_in = p_out = 0.0
         for n in range(1, harmonics + 1, 2):
             v = 4 * amplitude / (n * math.pi * math.sqrt(2))
@@ -206,7 +234,7 @@ class SeriesSeries:
             p_out += po
         return p_in, p_out
 
-    # -- tuned closed forms (eqs. 3.7, 3.10, 3.12, 3.15-3.19) ----------------
+    # -- tuned closed forms (eqs. 3.7, 3.10, 3.12, 3.15-3.17, 3.19) -----------
 
     @property
     def tuned_reflected_resistance(self):
@@ -231,20 +259,6 @@ class SeriesSeries:
         den = (r1 * r2 + r1 * rl + wm2) * (r2 + rl)
         return rl * wm2 / den if den else 0.0
 
-    def efficiency_slope(self):
-        """``d eta / d RL`` (eq. 3.18), 1/ohm.
-
-        Eq. 3.18 as printed reads ``+ R1 RL^2`` in the numerator; the
-        derivative of eq. 3.15 has ``- R1 RL^2`` (with ``+`` it could never
-        vanish, and eq. 3.19 follows only from ``-``). The tests check this
-        against a numerical derivative of eq. 3.15.
-        """
-        r1, r2, rl = self.primary.resistance, self.secondary.resistance, self.load
-        wm2 = (self.omega * self.mutual) ** 2
-        num = wm2 * (r1 * r2 ** 2 + r2 * wm2 - r1 * rl ** 2)
-        den = (r2 + rl) ** 2 * (r1 * r2 + r1 * rl + wm2) ** 2
-        return num / den
-
     @property
     def optimal_load(self):
         """Load that maximises eq. 3.15 (eq. 3.19), ohm."""
@@ -256,15 +270,15 @@ class SeriesSeries:
 
     def supply_current(self, p_out):
         """RMS source current for ``p_out`` (W) into the load (eq. 3.16), A."""
-        return math.sqrt(_non_negative("Output power", p_out) / (self.tuned_gain ** 2 * self.load))
+        p_out = _non_negative("Output power", p_out)
+        if not self.load > 0 or not self.coupling > 0:
+            raise ValueError(f"Load and coupling must be positive to deliver power, not "
+                             f"{self.load!r} ohm and {self.coupling!r}")
+        return math.sqrt(p_out / (self.tuned_gain ** 2 * self.load))
 
     def supply_voltage(self, p_out):
         """RMS source voltage for ``p_out`` (W) into the load (eq. 3.17), V."""
         return self.supply_current(p_out) * self.tuned_z1
-
-    def input_power(self, p_out):
-        """Power from the source for ``p_out`` (W) into the load (eq. 3.13), W."""
-        return self.supply_current(p_out) ** 2 * self.tuned_z1
 
 
 def table_3_3(primary=1, coupling=0.28, load=50.0, frequency=None):
@@ -283,25 +297,9 @@ def table_3_3(primary=1, coupling=0.28, load=50.0, frequency=None):
     frequency : float, Hz or None
         Drive frequency; ``None`` uses the primary's resonance.
     """
-    if primary not in (1, 2, 3):
-        raise ValueError(f"Primary must be 1, 2 or 3, not {primary!r}")
+    check_choice(primary, "Primary", (1, 2, 3))
     l1, r1, f1 = TABLE_3_3_PRIMARIES[primary - 1]
     l2, r2, f2 = TABLE_3_3_SECONDARY
     return SeriesSeries(Coil.tuned(l1, r1, f1), Coil.tuned(l2, r2, f2), coupling, load,
                         f1 if frequency is None else frequency)
 
-
-def rectifier_load(bus_voltage, dc_current):
-    """Equivalent AC load of a diode bridge into a stiff DC bus, ohm.
-
-    A full bridge fed by the (sinusoidal) secondary current into a capacitor
-    bus at ``bus_voltage`` sees a square voltage of amplitude ``bus_voltage``
-    in phase with the current; its fundamental over the fundamental current is
-    ``8 / pi^2 * V_dc / I_dc``.
-
-    Parameters
-    ----------
-    bus_voltage : float, V
-    dc_current : float, A
-    """
-    return 8.0 / math.pi ** 2 * bus_voltage / dc_current

@@ -37,7 +37,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
-from .circuit import SeriesSeries
+from contract.checks import check_choice, check_int, check_real
+
+from .circuit import SeriesSeries, check_coupling
 
 __all__ = ["state_space", "square_amplitude", "Transient", "simulate_square", "settling_time"]
 
@@ -57,7 +59,7 @@ def state_space(circuit, coupling=None):
     """
     if not isinstance(circuit, SeriesSeries):
         raise TypeError(f"Circuit must be a SeriesSeries, not {circuit!r}")
-    k = circuit.coupling if coupling is None else coupling
+    k = circuit.coupling if coupling is None else check_coupling(coupling)
     l1, l2 = circuit.primary.inductance, circuit.secondary.inductance
     c1, c2 = circuit.primary.capacitance, circuit.secondary.capacitance
     r1 = circuit.primary.resistance
@@ -81,6 +83,7 @@ def square_amplitude(rms_sine):
 
     The thesis (ch. 3.2.1) multiplies the RMS sine voltage by ``sqrt(2) pi / 4``.
     """
+    rms_sine = check_real(rms_sine, "RMS voltage", minimum=0)
     return rms_sine * math.sqrt(2) * math.pi / 4
 
 
@@ -203,17 +206,31 @@ def simulate_square(circuit, amplitude, duration, frequency=None, coupling=None,
     -------
     Transient
     """
-    if method not in ("expm", "modal", "ivp"):
-        raise ValueError(f"Method must be 'expm', 'modal' or 'ivp', not {method!r}")
-    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 0:
-        raise ValueError(f"Substeps must be a non-negative integer, not {substeps!r}")
-    f = circuit.frequency if frequency is None else frequency
-    if not f > 0:
-        raise ValueError(f"Frequency must be a positive number, not {f!r}")
+    if not isinstance(circuit, SeriesSeries):
+        raise TypeError(f"Circuit must be a SeriesSeries, not {circuit!r}")
+    check_choice(method, "Method", ("expm", "modal", "ivp"))
+    substeps = check_int(substeps, "Substeps", minimum=0)
+    max_step_fraction = check_real(max_step_fraction, "Maximum step fraction", minimum=0, maximum=1,
+                                   above=True)
+    f = circuit.frequency if frequency is None else check_real(frequency, "Frequency", minimum=0,
+                                                                  above=True)
     h = 0.5 / f
+    duration = check_real(duration, "Duration", minimum=0, above=True)
     n = int(math.floor(duration / h + 1e-9))
     if n < 1:
-        raise ValueError(f"Duration must cover at least half a period, not {duration!r}")
+        raise ValueError(f"Duration must cover at least half a period ({h:g} s), not {duration!r}")
+    if not callable(amplitude):
+        amplitude = check_real(amplitude, "Square-wave amplitude")
+    if not (coupling is None or callable(coupling)):
+        coupling = check_coupling(coupling)
+    if x0 is not None:
+        rule = f"Initial state must be four finite numbers [q1, i1, q2, i2], not {x0!r}"
+        try:
+            x0 = np.asarray(x0, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(rule) from None
+        if x0.shape != (4,) or not np.isfinite(x0).all():
+            raise ValueError(rule)
     k_of = coupling if callable(coupling) else (
         lambda t, _k=(circuit.coupling if coupling is None else coupling): _k)
     a_of = amplitude if callable(amplitude) else (lambda t, k, _a=float(amplitude): _a)
@@ -230,8 +247,8 @@ def simulate_square(circuit, amplitude, duration, frequency=None, coupling=None,
     cache = {}
     for j in range(n):
         tm = (j + 0.5) * h
-        k = float(k_of(tm))
-        amp = float(a_of(tm, k))
+        k = check_coupling(k_of(tm), "Coupling (from the callable)")
+        amp = check_real(a_of(tm, k), "Square-wave amplitude (from the callable)")
         u = amp if j % 2 == 0 else -amp
         ks[j], amps[j] = k, amp
         if method == "expm":
@@ -315,7 +332,11 @@ def settling_time(t, p, band=0.02, final=None):
     """
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)
-    final = p[-1] if final is None else final
+    if t.ndim != 1 or t.shape != p.shape or len(t) == 0:
+        raise ValueError(f"Times and powers must be 1-D arrays of the same non-zero length, not "
+                         f"shapes {t.shape} and {p.shape}")
+    band = check_real(band, "Band", minimum=0)
+    final = p[-1] if final is None else check_real(final, "Final value")
     outside = np.nonzero(np.abs(p - final) > band * abs(final))[0]
     if len(outside) == 0:
         return 0.0

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from host.cpt.bus import (Receiver, deadtime_drop, min_capacitance_constant_load, prototype_receiver,
-                          simulate_bus)
+from host.cpt.bus import (Receiver, bus_after_dead_time, min_capacitance_constant_load,
+                          prototype_receiver, simulate_bus)
 from host.cpt.circuit import Coil, SeriesSeries
 
 
@@ -17,9 +17,15 @@ def receiver():
 
 
 def test_ch_7_5_3_thirty_ms_hand_over_at_57_w_drops_10_mf_from_58_v_to_55_v():
-    # Measured: 58 V -> 55 V at peak beam acceleration. 57 W is the draw that
-    # drop implies (C (58^2 - 55^2) / 2 / 30 ms = 56.5 W); tolerance 0.1 V.
-    assert deadtime_drop(57.0, 30e-3, 10e-3, 58.0) == pytest.approx(55.0, abs=0.1)
+    """Circular by construction: bookkeeping, not a reproduction of the thesis.
+
+    Measured: 58 V -> 55 V at peak beam acceleration. 57 W is not measured:
+    it is the draw that drop implies, C (58^2 - 55^2) / 2 / 30 ms = 56.5 W.
+    So this only checks that the bus model's energy balance undoes that
+    arithmetic (tolerance 0.1 V); the long-stroke scenario's loads are the
+    model's own account of the drop (tests/cpt/test_cpt_scenario.py).
+    """
+    assert bus_after_dead_time(57.0, 30e-3, 10e-3, 58.0) == pytest.approx(55.0, abs=0.1)
 
 
 def test_bus_discharge_matches_the_closed_form_and_solve_ivp():
@@ -74,8 +80,8 @@ def test_prototype_source_is_sized_for_the_measured_140_w_peak_draw(receiver):
 def test_minimum_capacitor_closed_form_is_the_smallest_that_survives_the_dead_time():
     p, td, v0, vmin = 57.0, 30e-3, 57.5, 53.1
     c = min_capacitance_constant_load(p, td, v0, vmin)
-    assert deadtime_drop(p, td, c, v0) == pytest.approx(vmin, abs=1e-3)
-    assert deadtime_drop(p, td, c * 0.98, v0) < vmin < deadtime_drop(p, td, c * 1.02, v0)
+    assert bus_after_dead_time(p, td, c, v0) == pytest.approx(vmin, abs=1e-3)
+    assert bus_after_dead_time(p, td, c * 0.98, v0) < vmin < bus_after_dead_time(p, td, c * 1.02, v0)
 
 
 def test_bad_bus_arguments_are_rejected_with_exact_messages():
@@ -84,7 +90,7 @@ def test_bad_bus_arguments_are_rejected_with_exact_messages():
     assert str(e.value) == "Capacitance must be a positive number, not 0"
     with pytest.raises(ValueError) as e:
         min_capacitance_constant_load(5.0, 0.03, 50.0, 53.0)
-    assert str(e.value) == "Start voltage must exceed the limit, not 50.0 <= 53.0"
+    assert str(e.value) == "Start voltage must be a number > 53, not 50.0"
 
 
 def test_receiver_blocks_when_the_bus_is_above_what_the_secondary_can_drive():

@@ -5,8 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from host.cpt.circuit import (TABLE_3_3_CAPACITANCES, TABLE_3_3_PRIMARIES, TABLE_3_3_SECONDARY,
-                              Coil, SeriesSeries, rectifier_load, resonant_capacitance, table_3_3)
+from host.cpt.circuit import (TABLE_3_3_PRIMARIES, TABLE_3_3_SECONDARY, Coil, SeriesSeries,
+                              resonant_capacitance, table_3_3)
+
+#: Table 3.3's listed capacitances (two digits), F: primaries 1-3, secondary.
+TABLE_3_3_CAPACITANCES = (0.73e-9, 0.76e-9, 0.82e-9, 14.1e-9)
 
 
 def table_3_1(**changes):
@@ -44,7 +47,8 @@ def test_supply_voltage_and_current_deliver_the_wanted_power():
         v1 = c.supply_voltage(p)
         p_in, p_out = c.powers(v1)
         assert p_out == pytest.approx(p, rel=1e-9)
-        assert p_in == pytest.approx(c.input_power(p), rel=1e-9)
+        # eq. 3.13: P_in = I1^2 Z1 with I1 of eq. 3.16
+        assert p_in == pytest.approx(c.supply_current(p) ** 2 * c.tuned_z1, rel=1e-9)
         assert abs(c.phasors(v1)[0]) == pytest.approx(c.supply_current(p), rel=1e-9)
 
 
@@ -54,21 +58,33 @@ def test_table_3_3_secondary_tuned_1_khz_off_changes_the_power_by_under_a_permil
     assert c.powers(c.supply_voltage(250.0))[1] == pytest.approx(250.0, rel=1e-3)
 
 
+def eq_3_18(c):
+    """d eta / d RL of eq. 3.18 with its misprint corrected: ``- R1 RL^2``.
+
+    As printed (``+ R1 RL^2``) the slope could never vanish, and eq. 3.19
+    follows only from ``-`` (docs/cpt.md).
+    """
+    r1, r2, rl = c.primary.resistance, c.secondary.resistance, c.load
+    wm2 = (c.omega * c.mutual) ** 2
+    return wm2 * (r1 * r2 ** 2 + r2 * wm2 - r1 * rl ** 2) \
+        / ((r2 + rl) ** 2 * (r1 * r2 + r1 * rl + wm2) ** 2)
+
+
 def test_optimal_load_of_eq_3_19_maximises_eq_3_15():
     c = table_3_1()
     loads = np.geomspace(0.1, 1e4, 20001)
     etas = [c.with_(load=float(r)).efficiency for r in loads]
     best = loads[int(np.argmax(etas))]
     assert c.optimal_load == pytest.approx(best, rel=1e-3)
-    assert c.with_(load=c.optimal_load).efficiency_slope() == pytest.approx(0.0, abs=1e-12)
+    assert eq_3_18(c.with_(load=c.optimal_load)) == pytest.approx(0.0, abs=1e-12)
 
 
-def test_eq_3_18_matches_the_numerical_derivative_of_eq_3_15():
+def test_corrected_eq_3_18_matches_the_numerical_derivative_of_eq_3_15():
     c = table_3_1()
     for rl in (1.0, 10.0, 100.0, 1000.0):
         h = rl * 1e-6
         num = (c.with_(load=rl + h).efficiency - c.with_(load=rl - h).efficiency) / (2 * h)
-        assert c.with_(load=rl).efficiency_slope() == pytest.approx(num, rel=1e-5)
+        assert eq_3_18(c.with_(load=rl)) == pytest.approx(num, rel=1e-5)
 
 
 @pytest.mark.parametrize("name,values,rising", [
@@ -96,10 +112,6 @@ def test_table_3_3_primary_1_reaches_about_95_percent_at_250_w():
     assert c.efficiency == pytest.approx(0.95, abs=0.01)
 
 
-def test_rectifier_load_is_8_over_pi_squared_of_the_dc_resistance():
-    assert rectifier_load(58.0, 2.0) == pytest.approx(8 / math.pi ** 2 * 29.0)
-
-
 @pytest.mark.parametrize("kwargs,message", [
     (dict(coupling=1.0), "Coupling must be a number in [0, 1), not 1.0"),
     (dict(coupling=-0.1), "Coupling must be a number in [0, 1), not -0.1"),
@@ -121,4 +133,4 @@ def test_bad_coil_and_setup_parameters_are_rejected_with_exact_messages():
     assert str(e.value) == "Resistance must be a non-negative number, not -1.0"
     with pytest.raises(ValueError) as e:
         table_3_3(primary=4)
-    assert str(e.value) == "Primary must be 1, 2 or 3, not 4"
+    assert str(e.value) == "Primary must be one of 1, 2, 3, not 4"

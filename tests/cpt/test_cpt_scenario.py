@@ -26,12 +26,34 @@ def test_two_hand_overs_at_the_dead_zone_edges(result):
         assert not result.bus.p_rx[i + 1:j].any()
 
 
-def test_hand_over_at_peak_acceleration_drops_the_bus_more_than_at_constant_speed(result):
+#: Ch. 7.5.3's hand-overs on 10 mF: the energy each measured drop implies, J.
+MEASURED_58_TO_55 = 0.5 * 10e-3 * (58.0 ** 2 - 55.0 ** 2)   # 1.695 J, at peak acceleration
+MEASURED_58_TO_57 = 0.5 * 10e-3 * (58.0 ** 2 - 57.0 ** 2)   # 0.575 J, at constant speed
+
+
+def test_first_hand_over_takes_the_energy_of_the_measured_58_to_55_v_drop(result):
+    """Circular by construction: the phase resistance (22.6 ohm) is calibrated to this.
+
+    It fails if the motor model, the beam schedule or the hand-over timing
+    change without a new calibration; it does not confirm the model.
+    """
+    first, _ = result.deadtime_energy()
+    assert first == pytest.approx(MEASURED_58_TO_55, rel=0.01)
+    # Energy is linear in the phase resistance: the calibration, recomputed.
+    s = result.scenario
+    at_zero = sc.run(s.with_(phase_resistance=0.0)).deadtime_energy()[0]
+    calibrated = s.phase_resistance * (MEASURED_58_TO_55 - at_zero) / (first - at_zero)
+    assert calibrated == pytest.approx(22.6, abs=0.15)
+
+
+def test_second_hand_over_at_constant_speed_drops_about_1_v_as_measured(result):
+    # Not calibrated: at constant speed only the electronics and the drives'
+    # idle power load the bus. "58 V to 57 V" is read to the volt, so a drop
+    # between 0.5 and 1.5 V (0.29-0.86 J) agrees with it.
     (a0, a1), (b0, b1) = result.handovers
-    # Thesis: 58 -> 55 V and 58 -> 57 V. The assumed motor model draws about
-    # 50 W at peak (57 W implied by the measurement), so: 2-3.5 V and under 1.2 V.
-    assert 2.0 < a0 - a1 < 3.5
-    assert b0 - b1 < 1.2
+    assert 0.5 < b0 - b1 < 1.5
+    assert b0 - b1 < a0 - a1
+    assert 0.5 * MEASURED_58_TO_57 < result.deadtime_energy()[1] < 1.5 * MEASURED_58_TO_57
     s = result.summary()
     assert s["min_bus_v"] == pytest.approx(a1)
     assert 0.5 < s["efficiency"] <= 1.0
@@ -72,6 +94,21 @@ def test_buffer_controller_model_in_the_loop_behaves_like_the_comparator(result)
     assert (r.bus.v[releases] <= 57.5 + lsb).all()
     for (a0, a1), (b0, b1) in zip(r.handovers, result.handovers):
         assert a0 - a1 == pytest.approx(b0 - b1, abs=0.1)
+
+
+def test_coupling_map_meets_what_the_thesis_states_of_the_final_secondary():
+    s = sc.Scenario()
+    half = sc.PITCH / 2
+    centre = sc.coupling_map(s, 0.0, 0.0)
+    corner = sc.coupling_map(s, half, half)
+    # ch. 4.4: 0.22 is the highest coupling obtainable at the workspace corner.
+    assert corner <= 0.22
+    assert corner == pytest.approx(s.k_corner) and centre == pytest.approx(s.k_centre)
+    # ch. 8.2: the final prototype varies by under 12 % and keeps a mean above 0.2.
+    diagonal = [sc.coupling_map(s, d, d) for d in np.linspace(0, half, 101)]
+    assert (max(diagonal) - min(diagonal)) / max(diagonal) <= 0.12 + 1e-12
+    assert np.mean(diagonal) > 0.2
+    assert sc.coupling_map(s, 2 * half, 2 * half) == pytest.approx(corner)
 
 
 def test_a_stroke_that_misses_the_hand_over_is_rejected():

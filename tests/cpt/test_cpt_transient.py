@@ -126,9 +126,20 @@ def test_fig_3_9_slow_coupling_variation_is_quasi_static():
 
 
 @pytest.mark.parametrize("kwargs,exc,message", [
-    (dict(method="euler"), ValueError, "Method must be 'expm', 'modal' or 'ivp', not 'euler'"),
+    (dict(method="euler"), ValueError, "Method must be one of 'expm', 'modal', 'ivp', not 'euler'"),
     (dict(substeps=-1), ValueError, "Substeps must be a non-negative integer, not -1"),
-    (dict(duration=1e-7), ValueError, "Duration must cover at least half a period, not 1e-07"),
+    (dict(substeps=1.5), TypeError, "Substeps must be a non-negative integer, not 1.5"),
+    (dict(duration=1e-7), ValueError,
+     "Duration must cover at least half a period (2.63158e-06 s), not 1e-07"),
+    (dict(duration=0), ValueError, "Duration must be a positive number, not 0"),
+    (dict(frequency=-1.0), ValueError, "Frequency must be a positive number, not -1.0"),
+    (dict(coupling=1.0), ValueError, "Coupling must be a number in [0, 1), not 1.0"),
+    (dict(coupling=lambda t: 1.5), ValueError,
+     "Coupling (from the callable) must be a number in [0, 1), not 1.5"),
+    (dict(max_step_fraction=0), ValueError,
+     "Maximum step fraction must be a number > 0 and <= 1, not 0"),
+    (dict(x0=[0, 0, 0]), ValueError,
+     "Initial state must be four finite numbers [q1, i1, q2, i2], not [0, 0, 0]"),
 ])
 def test_bad_simulation_arguments_are_rejected_with_exact_messages(kwargs, exc, message):
     c, amp = thesis_250w()
