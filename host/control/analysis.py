@@ -16,6 +16,8 @@ import numpy as np
 
 #: Frequency grid for margins, Hz.
 GRID = np.geomspace(0.5, 4000.0, 6000)
+#: Coarser grid for the tuner's many evaluations (every fifth point of GRID).
+TUNE_GRID = GRID[::5]
 
 
 def hold(f, fs):
@@ -123,3 +125,29 @@ def beat_lines(f_link, f_ctrl, count=2):
         f = (h * diff) % f_ctrl
         out.append(min(f, f_ctrl - f))
     return out
+
+
+#: ASSUMED criterion for a chattering line: this far above the local noise
+#: floor (dB, amplitude). Noise alone (Rayleigh bins) tops its own median by
+#: about 11 dB somewhere in a few thousand bins; a line must clear that.
+LINE_THRESHOLD_DB = 15.0
+
+
+def strongest_line(freq, amp, fmin=500.0, floor_band=400.0):
+    """The bin above ``fmin`` that stands highest over its local floor (median of
+    ``+- floor_band``): ``(f_hz, above_floor_db)``."""
+    freq, amp = np.asarray(freq), np.asarray(amp)
+    df = freq[1] - freq[0]
+    half = max(1, int(floor_band / df))
+    idx = np.nonzero(freq >= fmin)[0]
+    best = (float("nan"), -float("inf"))
+    # medians on a coarse stride, interpolated (the floor varies slowly)
+    stride = max(1, half // 8)
+    centres = idx[::stride]
+    floors = np.array([np.median(amp[max(0, c - half):c + half + 1]) for c in centres])
+    floor = np.interp(idx, centres, floors)
+    ratio = 20 * np.log10(np.maximum(amp[idx], 1e-300) / np.maximum(floor, 1e-300))
+    i = int(np.argmax(ratio))
+    if ratio[i] > best[1]:
+        best = (float(freq[idx[i]]), float(ratio[i]))
+    return best

@@ -112,27 +112,26 @@ def tune(loop_without_controller, fs, bandwidth_hz=BANDWIDTH_HZ, phase_margin=PH
     ValueError
         The targets cannot be met with this structure.
     """
-    from .analysis import margins
+    from .analysis import TUNE_GRID, margins
 
     check_real(bandwidth_hz, "Bandwidth", minimum=0, above=True)
     wc = 2 * math.pi * bandwidth_hz
 
     def build(x):
         # bounded, so that the solver never asks for a meaningless filter
-        beta = min(max(math.exp(x[0]), 1.01), 40.0)
-        w_lp = min(max(math.exp(x[1]), 0.5 * wc), 2 * math.pi * 0.4 * fs)
+        beta = math.exp(min(max(x[0], math.log(1.01)), math.log(40.0)))
+        w_lp = math.exp(min(max(x[1], math.log(0.5 * wc)), math.log(2 * math.pi * 0.4 * fs)))
         d = design(bandwidth_hz, beta, w_lp)
         g = abs(d.response(bandwidth_hz, fs) * loop_without_controller(bandwidth_hz))
         return design(bandwidth_hz, beta, w_lp, 1.0 / g)
 
     def residual(x):
         d = build(x)
-        m = margins(lambda f: d.response(f, fs) * loop_without_controller(f))
+        m = margins(lambda f: d.response(f, fs) * loop_without_controller(f), TUNE_GRID)
         return [m["phase_margin_deg"] - phase_margin, m["gain_margin_db"] - gain_margin_db]
 
     best = None
-    for beta0 in (5.0, 3.0, 8.0):
-        for lp0 in (9.0, 5.0, 20.0):
+    for beta0, lp0 in ((5.0, 9.0), (3.0, 5.0), (8.0, 20.0), (3.0, 20.0)):
             x0 = [math.log(beta0), math.log(lp0 * wc)]
             with np.errstate(all="ignore"):
                 x, info, ok, _ = optimize.fsolve(residual, x0, full_output=True)

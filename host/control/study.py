@@ -52,11 +52,13 @@ def loop_without_controller(cfg, plant, delays=()):
     """Everything in the open loop but ``C``: hold, computation, link delays, amplifier, plant."""
     fs = cfg.fs
     on_grid = analysis.delay_response(analysis.GRID, delays)  # the costly part, once
+    cached = {analysis.GRID.shape: on_grid, analysis.TUNE_GRID.shape: on_grid[::5]}
 
     def L(f):
         f = np.asarray(f, dtype=float)
-        phi = on_grid if f.shape == analysis.GRID.shape and f[0] == analysis.GRID[0] \
-            else analysis.delay_response(f, delays)
+        phi = cached.get(f.shape) if f.ndim == 1 and f.size > 1 and f[0] == analysis.GRID[0] else None
+        if phi is None:
+            phi = analysis.delay_response(f, delays)
         return (analysis.hold(f, fs) * np.exp(-2j * np.pi * f * cfg.compute_time)
                 * phi * plant.response(f))
     return L
@@ -128,32 +130,7 @@ def evaluate(name, bit_rate, plant=Plant(), move=Move(), seed=1, bandwidth=True,
                   float((dl.max() - dl.min()) * 1e6) if dl.size else 0.0, bw)
 
 
-def max_bandwidth(cfg, plant, delays, phase_margin=pid.PHASE_MARGIN_DEG, gain_margin_db=pid.GAIN_MARGIN_DB):
-    """Highest crossover (Hz) the PID structure reaches on this loop with both margins held.
-
-    Bisection on the crossover; at each, :func:`pid.tune` must find a
-    controller with exactly the margins (which it does while any exists).
-    """
-    base = loop_without_controller(cfg, plant, delays)
-
-    def ok(fc):
-        try:
-            pid.tune(base, cfg.fs, fc, phase_margin, gain_margin_db)
-            return True
-        except ValueError:
-            return False
-    lo, hi = 5.0, 400.0
-    if not ok(lo):
-        return float("nan")
-    for _ in range(18):
-        mid = math.sqrt(lo * hi)
-        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-        if hi / lo < 1.002:
-            break
-    return lo
-
-
-def multisine(fs, period_samples, fmin=10.0, fmax=1000.0, lines=30, rms=0.4, seed=3):
+def multisine(fs, period_samples, fmin=10.0, fmax=1000.0, lines=30, rms=2.0, seed=3):
     """Excitation for the FRF: log-spaced lines on the period's bins, Schroeder-like
     random phases, amplitude rising with frequency (the plant falls as 1/f^2)."""
     df = fs / period_samples
@@ -168,7 +145,7 @@ def multisine(fs, period_samples, fmin=10.0, fmax=1000.0, lines=30, rms=0.4, see
     return f, lambda idx: one[np.asarray(idx) % period_samples]
 
 
-def frf(name, bit_rate, plant=Plant(), periods=5, period_s=0.1, seed=1, **kw):
+def frf(name, bit_rate, plant=Plant(), periods=8, period_s=0.1, seed=1, **kw):
     """Measured FRF current amplitude -> position read, as SigLab did (ch. 6.3.2).
 
     A multisine is added to the controller's output while the arm turns at
@@ -180,19 +157,29 @@ def frf(name, bit_rate, plant=Plant(), periods=5, period_s=0.1, seed=1, **kw):
     n = int(round(period_s * cfg.fs))
     f, inj = multisine(cfg.fs, n)
     tr = run(cfg, plant, design, Ramp(FRF_SPEED), periods * n / cfg.fs, injection=inj, seed=seed)
-    H = analysis.estimate_frf(tr.command, tr.position_read, cfg.fs, f, n)
+    # the ramp is not periodic: take the position relative to it (the ramp's
+    # own spectrum is no part of the response to the excitation)
+    H = analysis.estimate_frf(tr.command, tr.position_read - tr.reference, cfg.fs, f, n)
     return f, H, tr
 
 
-def spectrum_lines(trace, f_link, signal="error"):
-    """Spectrum of the error and the first two beat lines against the noise floor."""
+def link_rate_hz(bit_rate, ppm=None):
+    """Free-running packet rate of the ground FPGA (Hz)."""
+    from .loop import PPM_GROUND
+    return 1 / lt.packet_period(bit_rate, lt.Clock(ppm=PPM_GROUND if ppm is None else ppm))
+
+
+def spectrum_lines(trace, lines_hz, signal="error"):
+    """Spectrum of the error, the given lines against the noise floor, and the
+    strongest line anywhere above 500 Hz."""
     x = getattr(trace, signal)
     f, a = analysis.spectrum(x, trace.fs)
     out = []
-    for f0 in analysis.beat_lines(f_link, trace.fs):
+    for f0 in lines_hz:
         out.append(dict(zip(("f_hz", "amplitude", "above_floor_db"), analysis.line_above_floor(f, a, f0)),
                         expected_hz=f0))
-    return f, a, out
+    fs, above = analysis.strongest_line(f, a)
+    return f, a, out, {"f_hz": fs, "above_floor_db": above}
 
 
 def instability_interval(cfg, plant, design, delays, loss):
@@ -201,9 +188,196 @@ def instability_interval(cfg, plant, design, delays, loss):
     mean time between such runs of losses for independent losses on both links,
     ``1 / (2 f_p loss^n)`` (s)."""
     tp = lt.packet_period(cfg.bit_rate)
-    for n in range(1, 400):
-        m = analysis.margins(open_loop(cfg, plant, design, np.asarray(delays) + n * tp))
+    L0 = open_loop(cfg, plant, design, delays)(analysis.GRID)
+    shift = np.exp(-2j * np.pi * analysis.GRID * tp)
+    for n in range(1, 2000):
+        L0 = L0 * shift
+        m = analysis.margins(lambda f, L=L0: L)
         if not (m["phase_margin_deg"] > 0 and m["gain_margin_db"] > 0):
             break
     rate = 2 / tp * loss ** n if loss > 0 else 0.0
     return n, (1 / rate if rate > 0 else float("inf"))
+
+
+def thesis_lines(bit_rate):
+    """Where the thesis' chattering lines fall for a rate: the difference of the
+    free-running link and the 8 kHz controller, and its aliased second harmonic."""
+    from .loop import CONTROLLER_HZ
+    return analysis.beat_lines(link_rate_hz(bit_rate), CONTROLLER_HZ)
+
+
+def ber_sweep(bers, rates=lt.RATES, names=("thesis", "both"), plant=Plant(), move=Move(), progress=None,
+              seed=1):
+    """Max error and loss against BER (the same on both links and at every rate)."""
+    out = {}
+    for name in names:
+        out[name] = {}
+        for ber in bers:
+            row = {}
+            for rate in rates:
+                cfg, design, tr = move_run(name, rate, plant, move, seed, ber=ber)
+                row[rate] = {"max_error_mrad": float(np.abs(tr.error).max() * 1e3),
+                             "rms_error_mrad": float(np.sqrt(np.mean(tr.error ** 2)) * 1e3),
+                             "loss": tr.packets["loss_ratio"]}
+                if progress:
+                    progress()
+            best = min(row, key=lambda r: row[r]["max_error_mrad"])
+            out[name][ber] = {"rates": row, "best_rate": best}
+    return out
+
+
+def speed_sweep(speeds, bit_rate=1_280_000, names=("wired", "thesis", "both"), plant=Plant(), seed=1):
+    """Max error against the move's peak speed (the chattering grows with speed);
+    acceleration kept at the move's 50 rad/s^2, the stroke long enough to cruise."""
+    out = {}
+    for name in names:
+        out[name] = {}
+        for v in speeds:
+            base = Move()
+            mv = Move(stroke=max(base.stroke, 1.25 * v * v / base.accel), speed=v, accel=base.accel)
+            cfg, design, tr = move_run(name, None if name == "wired" else bit_rate, plant, mv, seed)
+            out[name][v] = float(np.abs(tr.error).max() * 1e3)
+    return out
+
+
+def full(quick=False, progress=None, seed=1):
+    """Every experiment of docs/control.md; ``progress(step_name)`` per step.
+
+    Returns a dict of plain data (numbers and arrays) for the plots and the bench.
+    """
+    from .loop import packet_loss
+    tick = progress or (lambda *_: None)
+    plant = Plant()
+    out = {"quick": quick, "results": {}, "frf": {}, "lines": {}, "instability": {}}
+    # the configurations, every rate
+    for name in CONFIGS:
+        rates = (None,) if name == "wired" else lt.RATES
+        out["results"][name] = {}
+        for rate in rates:
+            r = evaluate(name, rate, plant, seed=seed, bandwidth=False)
+            cfg = config(name, rate)
+            r.bandwidth_hz = max_bandwidth(cfg, plant, r.trace.delay_clean if rate else np.zeros(1),
+                                                rel_tol=0.1 if quick else 0.005)
+            out["results"][name][rate or 0] = r
+            tick(f"{name} {rate or 'wired'}")
+    # FRFs (fig. 6.6) and the delay read from their phase
+    periods = 5 if quick else 10
+    f, Hw, _ = frf("wired", None, plant, periods=periods, seed=seed)
+    out["frf"]["wired"] = {0: {"f": f, "H": Hw}}
+    for name in ("thesis", "both"):
+        out["frf"][name] = {}
+        for rate in lt.RATES:
+            f, H, tr = frf(name, rate, plant, periods=periods, seed=seed)
+            d, per_f = analysis.delay_from_phase(f, H, Hw, fmax=500)
+            tr = tr.after(SETTLE)
+            out["frf"][name][rate] = {"f": f, "H": H, "delay_us": d * 1e6, "delay_per_f_us": per_f * 1e6,
+                                      "sample_delay_us": float(np.nanmean(tr.delay) * 1e6)}
+            tick(f"FRF {name} {rate}")
+    # chattering lines (fig. 6.11) for every configuration at every rate
+    for name, per in out["results"].items():
+        out["lines"][name] = {}
+        for rate, r in per.items():
+            ref = thesis_lines(rate or 1_280_000)
+            f, a, lines, strongest = spectrum_lines(r.trace, ref)
+            out["lines"][name][rate] = {"lines": lines, "strongest": strongest,
+                                        "f": f if (rate in (0, 1_280_000)) else None,
+                                        "a": a if (rate in (0, 1_280_000)) else None}
+    # the thesis' instability estimate, per rate
+    for rate in lt.RATES:
+        r = out["results"]["thesis"][rate]
+        cfg = config("thesis", rate)
+        loss = packet_loss(cfg.bit_error_rate, cfg.start_tolerance)
+        n, interval = instability_interval(cfg, plant, controller_for(cfg, plant), r.trace.delay_clean, loss)
+        out["instability"][rate] = {"losses_in_a_row": n, "loss_ratio": loss, "interval_s": interval}
+    tick("instability")
+    # best bit rate against BER
+    bers = (1e-5, 1e-3, 1e-2) if quick else (1e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2)
+    out["ber"] = ber_sweep(bers, plant=plant, seed=seed)
+    tick("BER sweep")
+    out["speed"] = speed_sweep((5.0, 10.0) if quick else (2.0, 5.0, 10.0, 20.0), plant=plant, seed=seed)
+    tick("speed sweep")
+    return out
+
+
+#: Steps :func:`full` reports to ``progress`` (for a progress bar's total).
+FULL_STEPS = 1 + 5 * len(lt.RATES) + 2 * len(lt.RATES) + 3
+
+
+def _r(x, nd=4):
+    return None if x is None or not np.isfinite(x) else round(float(x), nd)
+
+
+def summary(out):
+    """The study's figures as JSON-able data (what ``mlcms bench control`` stores)."""
+    res = out["results"]
+    configs = {name: {str(rate): r.figures() for rate, r in per.items()}
+               for name, per in res.items() if name != "packet_rate"}
+    for per in configs.values():
+        for fig in per.values():
+            for k, v in fig.items():
+                fig[k] = _r(v, 2 if k != "max_error_mrad" else 4)
+    wired = res["wired"][0].max_error_mrad
+    both = res["both"][1_280_000]
+    line = out["lines"]["both"][1_280_000]["strongest"]
+    return {
+        "configs": configs,
+        "packet_rate": {str(rate): {k: _r(v) for k, v in r.figures().items()}
+                        for rate, r in res["packet_rate"].items()},
+        "two_losses": {str(rate): {k: _r(r.two_losses[k], 2) for k in
+                                   ("phase_margin_deg", "gain_margin_db", "peak_sensitivity_db")}
+                       for rate, r in res["thesis"].items()},
+        "frf_delay_us": {name: {str(rate): {"from_phase": _r(d["delay_us"], 1),
+                                            "per_sample_mean": _r(d["sample_delay_us"], 1)}
+                                for rate, d in per.items() if "delay_us" in d}
+                         for name, per in out["frf"].items() if name != "wired"},
+        "chattering_lines": {name: {str(rate): {"lines": [{k: _r(v, 1) for k, v in ln.items()}
+                                                          for ln in d["lines"]],
+                                                "strongest": {k: _r(v, 1) for k, v in d["strongest"].items()}}
+                                    for rate, d in per.items()}
+                             for name, per in out["lines"].items()},
+        "instability": {str(rate): {"losses_in_a_row": d["losses_in_a_row"], "loss_ratio": _r(d["loss_ratio"], 6),
+                                    "interval_s": float(f"{d['interval_s']:.3g}")}
+                        for rate, d in out["instability"].items()},
+        "best_rate_by_ber": {name: {f"{ber:g}": {"best_rate": str(d["best_rate"]),
+                                                 "loss": _r(next(iter(d["rates"].values()))["loss"], 6),
+                                                 "max_error_mrad": {str(r): _r(v["max_error_mrad"])
+                                                                    for r, v in d["rates"].items()}}
+                                     for ber, d in per.items()}
+                             for name, per in out["ber"].items()},
+        "max_error_vs_speed_mrad": {name: {f"{v:g}": _r(e) for v, e in per.items()}
+                                    for name, per in out["speed"].items()},
+        "goal_1280": {"both_over_wired": _r(both.max_error_mrad / wired),
+                      "within_10_percent": bool(both.max_error_mrad <= 1.1 * wired),
+                      "strongest_line_hz": _r(line["f_hz"], 1),
+                      "strongest_line_above_floor_db": _r(line["above_floor_db"], 1),
+                      "line_threshold_db": analysis.LINE_THRESHOLD_DB,
+                      "no_line_above_floor": bool(line["above_floor_db"] < analysis.LINE_THRESHOLD_DB)},
+        "thesis": {"max_error_mrad": {str(k): v for k, v in THESIS_MAX_ERROR_MRAD.items()},
+                   "jitter_us": {str(k): v for k, v in THESIS_JITTER_US.items()},
+                   "delay_estimate_us": {str(k): v for k, v in THESIS_DELAY_ESTIMATE_US.items()},
+                   "mean_delay_us_1536000": THESIS_MEAN_DELAY_US_1536,
+                   "two_losses": THESIS_TWO_LOSSES, "instability_interval_s": THESIS_INSTABILITY_S,
+                   "wired": {"bandwidth_hz": pid.BANDWIDTH_HZ, "phase_margin_deg": pid.PHASE_MARGIN_DEG,
+                             "gain_margin_db": pid.GAIN_MARGIN_DB}},
+    }
+
+
+def max_bandwidth(cfg, plant, delays, rel_tol=0.005):
+    """Highest crossover (Hz) the PID structure reaches on this loop with the
+    thesis' margins held (46 deg, 15 dB): bisection on the crossover, each
+    step a :func:`pid.tune` that must succeed."""
+    base = loop_without_controller(cfg, plant, delays)
+
+    def ok(fc):
+        try:
+            pid.tune(base, cfg.fs, fc)
+            return True
+        except ValueError:
+            return False
+    lo, hi = 5.0, 400.0
+    if not ok(lo):
+        return float("nan")
+    while hi / lo > 1 + rel_tol:
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
