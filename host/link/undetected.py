@@ -181,8 +181,9 @@ def floor_estimate(fraction, p, start_tolerance):
     p = _ber(p)
     frame = framing_probability(p, start_tolerance)
     est = sum(weight_probability(w, p) * fraction[w] for w in (*EXACT_WEIGHTS, *SAMPLED_WEIGHTS))
-    beyond = 1.0 - sum(weight_probability(w, p) for w in range(SAMPLED_WEIGHTS[-1] + 1))
-    return frame * est, frame * max(0.0, beyond)
+    # summed from the tail itself: 1 - (the rest) cancels to nothing at low BER
+    beyond = sum(weight_probability(w, p) for w in range(SAMPLED_WEIGHTS[-1] + 1, PROTECTED_BITS + 1))
+    return frame * est, frame * beyond
 
 
 def reserved_check_misses(enumerated):

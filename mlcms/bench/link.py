@@ -20,14 +20,42 @@ Figures (keys of ``build/bench/link.json``):
   bound for L = 11.
 - ``ice40_lc``: logic cells (``tx``, ``rx``) on an iCE40 UP5K: YoWASP Yosys
   ``synth_ice40``, packed by YoWASP nextpnr-ice40; ``ice40`` has the cells.
+- ``undetected_per_million_exact`` keyed by BER (1e-2 .. 1e-6): every error
+  pattern of weight <= 3 over the 123 bits, on a sample of payloads, START
+  exact (as ``undetected_per_million``); ``..._start_tolerance``: the same
+  with one wrong START bit accepted. ``undetected_floor`` has the counts,
+  the sampled weights 4..10, the estimate over all weights, its check
+  against the Monte-Carlo figures and the hours per wrong payload at the
+  packet rate (``host/link/undetected.py``).
+- ``reserved_check_v2``: the same enumeration in format version 2 (a
+  CRC-12 in the downlink's reserved payload bits 52..63): how many of the
+  patterns that pass the link's checks the extra check also misses.
+- ``loss_vs_ber``: loopback packet loss and corrected ratio against BER at
+  the four thesis rates, beside the closed form; ``dcr_map``: loss over
+  clock offset x worst-case jitter; both, and the latency distribution,
+  drawn as PNGs in ``build/bench/`` (``figures``).
+
+Progress goes to stderr from the start: a header, then one line per step
+(and a bar inside the long ones).
 """
 
 import multiprocessing as mp
+import shutil
+import sys
+import tempfile
 import time
+from math import comb
+from pathlib import Path
 
 import numpy as np
 
 BERS = {"1e-3": 1e-3, "1e-2": 1e-2, "3e-2": 3e-2}
+#: BERs of the exact floor (simulation cannot reach the low ones).
+FLOOR_BERS = {"1e-2": 1e-2, "1e-3": 1e-3, "1e-4": 1e-4, "1e-5": 1e-5, "1e-6": 1e-6}
+#: BER grid of the loss figure.
+SWEEP_BERS = (1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2)
+FIGURES = {"loss_vs_ber": "link_loss_vs_ber.png", "dcr_map": "link_dcr_tolerance_map.png",
+           "latency": "link_latency.png"}
 RATES = (768_000, 1_024_000, 1_280_000, 1_536_000)
 CLK = 24_756_000
 
@@ -73,10 +101,43 @@ def _error_chunk(args):
     return n, int(np.count_nonzero(~framed)), int(np.count_nonzero(accepted)), int(np.count_nonzero(wrong))
 
 
+class _Steps:
+    """One line per step on stderr, with the time since the start."""
+
+    def __init__(self, quick, names):
+        self.t0 = time.perf_counter()
+        self.names = names
+        self.k = 0
+        print(f"== bench link{' (quick)' if quick else ''}: {len(names)} steps, progress on stderr ==",
+              file=sys.stderr, flush=True)
+
+    def __call__(self, name):
+        assert name in self.names, name
+        self.k += 1
+        print(f"  [{self.k}/{len(self.names)}] {name} (t = {time.perf_counter() - self.t0:.0f} s)",
+              file=sys.stderr, flush=True)
+
+
+def _pool_map(fn, jobs, desc, unit="job"):
+    """``fn`` over ``jobs`` on both cores, with a progress bar on stderr."""
+    from ..progress import bar
+
+    out = [None] * len(jobs)
+    with mp.get_context("fork").Pool(2) as pool, bar(len(jobs), desc, unit=unit) as b:
+        for i, r in pool.imap_unordered(_indexed, [(fn, i, j) for i, j in enumerate(jobs)]):
+            out[i] = r
+            b.update(1)
+    return out
+
+
+def _indexed(args):
+    fn, i, job = args
+    return i, fn(job)
+
+
 def _errors(ber, total, tol=0, chunk=1_000_000, seed=10):
     jobs = [(ber, min(chunk, total - i), seed + j, tol) for j, i in enumerate(range(0, total, chunk))]
-    with mp.get_context("fork").Pool(2) as pool:
-        res = pool.map(_error_chunk, jobs)
+    res = _pool_map(_error_chunk, jobs, f"  errors at BER {ber:g}", unit="Mpkt")
     sent = sum(r[0] for r in res)
     lost_start = sum(r[1] for r in res)
     accepted = sum(r[2] for r in res)
@@ -133,15 +194,207 @@ def _dcr_tolerance(clk_hz, bit_rate, jitter, packets, offsets):
     return {"plus": best[1], "minus": -best[-1]}
 
 
+def _enumerate_chunk(args):
+    from host.link import undetected
+
+    payloads, version = args
+    return undetected.enumerate_outcomes(payloads, version=version)
+
+
+def _sample_chunk(args):
+    from host.link import undetected
+
+    weight, samples, seed, version = args
+    return undetected.sample_outcomes(weight, samples, np.random.default_rng(seed), version)
+
+
+def _floor(quick, mc_per_million):
+    """The exact undetected floor, the sampled heavier weights, and their checks."""
+    from host.link import undetected as U
+    from host.link.packet import CHECK, PROTECTED_BITS
+
+    n1, n2 = (40, 24) if quick else (600, 300)
+    samples = 300_000 if quick else 6_000_000
+    rng = np.random.default_rng(31)
+    out, sums = {}, {}
+    for version, n in ((1, n1), (2, n2)):
+        p = U.random_payloads(n, rng, version)
+        chunks = [(p[i:i + 4], version) for i in range(0, n, 4)]
+        res = _pool_map(_enumerate_chunk, chunks, f"  weight 1-3 patterns, format {version}", unit="x4 pl")
+        sums[version] = {w: np.concatenate([r[w] for r in res]) for w in U.EXACT_WEIGHTS}
+    counts = sums[1]
+    frac = {w: float(counts[w][:, U.UNDETECTED].sum()) / (n1 * comb(PROTECTED_BITS, w))
+            for w in U.EXACT_WEIGHTS}
+    jobs = [(w, samples, 100 + w, 1) for w in (3, *U.SAMPLED_WEIGHTS)]
+    sampled = dict(zip((3, *U.SAMPLED_WEIGHTS),
+                       _pool_map(_sample_chunk, jobs, "  sampled weights 3-10", unit="weight")))
+    full = dict(frac)
+    for w in U.SAMPLED_WEIGHTS:
+        full[w] = float(sampled[w][U.UNDETECTED]) / samples
+
+    out["payloads"] = n1
+    out["patterns_per_payload"] = {str(w): comb(PROTECTED_BITS, w) for w in U.EXACT_WEIGHTS}
+    out["escapes"] = {str(w): int(counts[w][:, U.UNDETECTED].sum()) for w in U.EXACT_WEIGHTS}
+    out["payloads_with_escapes"] = {str(w): int(np.count_nonzero(counts[w][:, U.UNDETECTED]))
+                                    for w in U.EXACT_WEIGHTS}
+    out["escape_fraction"] = {str(w): frac[w] for w in U.EXACT_WEIGHTS}
+    # the payloads are a sample: the standard error of the mean over them
+    out["escape_fraction_standard_error"] = {
+        str(w): float(counts[w][:, U.UNDETECTED].std(ddof=1)) / np.sqrt(n1) / comb(PROTECTED_BITS, w)
+        for w in U.EXACT_WEIGHTS}
+    out["outcome_fraction"] = {
+        str(w): {name: float(counts[w][:, k].sum()) / (n1 * comb(PROTECTED_BITS, w))
+                 for k, name in enumerate(U.OUTCOMES) if name != "check"} for w in U.EXACT_WEIGHTS}
+    out["sampled"] = {str(w): {"samples": samples, "escapes": int(sampled[w][U.UNDETECTED]),
+                               "escape_fraction": float(sampled[w][U.UNDETECTED]) / samples}
+                      for w in sampled}
+    # Monte-Carlo check: random weight-3 patterns against the enumeration
+    out["check_weight_3"] = {"exact_fraction": frac[3],
+                             "sampled_fraction": out["sampled"]["3"]["escape_fraction"],
+                             "sampled_escapes": out["sampled"]["3"]["escapes"],
+                             "expected_from_exact": frac[3] * samples}
+    est, rem = {}, {}
+    for tol in (0, 1):
+        est[f"start_tolerance_{tol}"], rem[f"start_tolerance_{tol}"] = {}, {}
+        for key, ber in (*FLOOR_BERS.items(), ("3e-2", 3e-2)):
+            e, r = U.floor_estimate(full, ber, tol)
+            est[f"start_tolerance_{tol}"][key] = 1e6 * e
+            rem[f"start_tolerance_{tol}"][key] = 1e6 * r
+    out["estimate_per_million"] = est
+    out["remainder_bound_per_million"] = rem
+    out["monte_carlo_per_million"] = dict(mc_per_million)
+    rate = 1_280_000 / 123
+    out["packet_rate_per_s"] = rate
+    out["hours_per_wrong_payload"] = {
+        tol: {key: (1 / (est[tol][key] / 1e6 * rate) / 3600 if est[tol][key] else None)
+              for key in ("1e-3", "1e-2")} for tol in est}
+    exact = {tol: {key: 1e6 * U.exact_undetected(frac, ber, tol) for key, ber in FLOOR_BERS.items()}
+             for tol in (0, 1)}
+
+    # format version 2: of what passes the link's checks, what the CRC-12 misses
+    caught, missed = U.reserved_check_misses(sums[2])
+    v2_samples = [(w, samples, 200 + w, 2) for w in (3, 4, 5, 6)]
+    v2 = dict(zip((3, 4, 5, 6), _pool_map(_sample_chunk, v2_samples, "  format 2 sampled", unit="weight")))
+    v2_link = sum(int(c[CHECK] + c[U.UNDETECTED]) for c in v2.values())
+    v2_missed = sum(int(c[U.UNDETECTED]) for c in v2.values())
+    esc2 = {w: int(sums[2][w][:, U.UNDETECTED].sum()) for w in U.EXACT_WEIGHTS}
+    frac2 = {w: esc2[w] / (n2 * comb(PROTECTED_BITS, w)) for w in U.EXACT_WEIGHTS}
+    reserved = {
+        "format_version": 2, "payloads": n2,
+        "link_escapes_enumerated": caught + missed, "missed_by_crc12_enumerated": missed,
+        "link_escapes_sampled_weights_3_6": v2_link, "missed_by_crc12_sampled_weights_3_6": v2_missed,
+        "samples_per_weight": samples,
+        "undetected_per_million_exact": {key: 1e6 * U.exact_undetected(frac2, ber, 0)
+                                         for key, ber in FLOOR_BERS.items()},
+        # none missed: 3 events is the 95 % upper limit of a Poisson count of 0
+        "upper_95_per_million_exact_weight_3": {
+            key: 1e6 * U.exact_undetected({1: 0.0, 2: 0.0, 3: max(3, esc2[3]) / (n2 * comb(107, 3))}, ber, 0)
+            for key, ber in FLOOR_BERS.items()},
+    }
+    return exact, out, reserved
+
+
+def _sweep_job(args):
+    from host.link import loopback
+
+    rate, ber, packets, seed = args
+    r = loopback.run(bit_rate=rate, clk_hz=CLK, packets=packets, ber=ber, seed=seed)
+    return r["dropped"] / r["packets"], r["corrected"] / r["packets"]
+
+
+def _closed_form(bers):
+    """Loss and corrected ratio of independent errors, from the code structure alone.
+
+    A packet is received right only with no error in the 107 protected bits
+    (ok) or exactly one (corrected), and only when framed (START with at
+    most ``tol`` wrong bits); every other pattern is dropped or, rarely,
+    accepted wrong (``undetected``), which the loopback counts as lost too.
+    """
+    from host.link.undetected import framing_probability
+
+    out = {"ber": list(bers)}
+    for tol in (0, 1):
+        loss, corr = [], []
+        for p in bers:
+            f = framing_probability(p, tol)
+            c = f * 107 * p * (1 - p) ** 106
+            corr.append(c)
+            loss.append(1 - f * (1 - p) ** 107 - c)
+        out[f"tolerance_{tol}"] = {"loss": loss, "corrected": corr}
+    return out
+
+
+def _map_cell(args):
+    """Packets damaged (a bit wrong) and lost at one (offset, worst-case jitter), exact 16x tick."""
+    from host.link import channel
+    from host.link.receiver import Receiver
+
+    offset, jitter, payloads = args
+    rate = 1_280_000
+    s = channel.packet_stream(payloads)
+    rx = Receiver(16 * rate, rate, 1)
+    sent = set(int(x) for x in payloads)
+    ok = right = 0
+    for phase, t0 in ((1, 40.0), (-1, 40.0), (1, 40.5), (-1, 40.5)):
+        n = int(t0 + (s.bits.size + 2) * 16 / (1 + offset)) + 64
+        line = channel.line_from_bits(s.bits, 16, n, offset=offset, jitter=jitter, t0=t0, worst_case=phase)
+        tr = rx.run(line)
+        got = [int(x) for x in tr.payloads]
+        right += len(set(got) & sent)
+        ok += len(set(g for g, c in zip(got, tr.corrected) if not c) & sent)
+    total = 4 * len(sent)
+    return 1 - ok / total, 1 - right / total
+
+
+def _dcr_map(quick):
+    from host.link import channel
+
+    step = 0.005 if quick else 0.0025
+    offsets = np.round(np.arange(-0.06, 0.06 + step / 2, step), 4)
+    jitters = np.arange(0, 3.51, 0.5 if quick else 0.25)
+    worst, _ = channel.long_run_payloads(search=50_000)
+    rng = np.random.default_rng(9)
+    payloads = np.concatenate([np.array(worst, np.uint64),
+                               rng.integers(0, 2**63, size=12 if quick else 40, dtype=np.uint64)])
+    jobs = [(float(o), float(j), payloads) for j in jitters for o in offsets]
+    res = np.array(_pool_map(_map_cell, jobs, "  tolerance map", unit="cell"))
+    damaged = res[:, 0].reshape(jitters.size, offsets.size)
+    lost = res[:, 1].reshape(jitters.size, offsets.size)
+    jb = np.linspace(0, 3.5, 15)
+    return {"offsets": offsets.tolist(), "jitter_samples": jitters.tolist(), "damaged": damaged.tolist(),
+            "lost": lost.tolist(), "packets_per_cell": 4 * len(payloads),
+            "bound": {"jitter": jb.tolist(), "plus": ((7 - 2 * jb) / 176).tolist(),
+                      "minus": (-(8 - 2 * jb) / 176).tolist()}}
+
+
+def _figures(sweep, model, dcr_map, latencies, tmp):
+    from ..plots import link as figs
+    from ..plots import save
+
+    air = {rate: 1e6 * 107 / rate for rate in RATES}
+    save(figs.loss_vs_ber(sweep, model), tmp / FIGURES["loss_vs_ber"])
+    save(figs.tolerance_map(dcr_map["offsets"], dcr_map["jitter_samples"], dcr_map["damaged"],
+                            dcr_map["lost"], dcr_map["bound"]), tmp / FIGURES["dcr_map"])
+    save(figs.latency(latencies, air, CLK), tmp / FIGURES["latency"])
+
+
+STEPS = ("throughput", "undetected errors (Monte-Carlo)", "latency", "START tolerance",
+         "false locks", "clock-recovery tolerance", "tolerance map", "undetected floor (exact)",
+         "loss against BER", "figures", "iCE40 size")
+
+
 def measure(quick):
     from hdl.link.params import THESIS_CLK_HZ
     from hdl.link.receiver import Receiver
     from hdl.link.transmitter import Transmitter
     from host.link import loopback
 
-    from ..hdltools import emit, ice40_stat
+    from .. import BUILD
+    from ..toolchain import emit, ice40_stat
 
+    step = _Steps(quick, STEPS)
     out = {}
+    step("throughput")
     enc, dec, loop = _throughput(200_000 if quick else 2_000_000)
     out["encode_packets_per_s"] = round(enc)
     out["decode_packets_per_s"] = round(dec)
@@ -149,6 +402,7 @@ def measure(quick):
 
     sizes = {"1e-3": 2_000_000 if quick else 100_000_000, "1e-2": 1_000_000 if quick else 20_000_000,
              "3e-2": 1_000_000 if quick else 10_000_000}
+    step("undetected errors (Monte-Carlo)")
     out["packets"], out["undetected_per_million"], out["undetected"], out["loss"] = {}, {}, {}, {}
     for key, ber in BERS.items():
         r = _errors(ber, sizes[key])
@@ -157,15 +411,20 @@ def measure(quick):
         out["undetected_per_million"][key] = 1e6 * r["undetected"] / r["packets"]
         out["loss"][key] = r["loss"]
 
+    step("latency")
+    latencies = {}
     out["latency_us"], out["thesis_eq_6_4_us"], out["air_time_us"] = {}, {}, {}
     # thesis table 6.2: added closed-loop delay of two links, us
     out["thesis_table_6_2_us"] = {"768000": 480, "1024000": 360, "1280000": 288, "1536000": 240}
     for rate in RATES:
-        r = loopback.run(bit_rate=rate, clk_hz=CLK, packets=256 if quick else 2048, seed=4)
+        r = loopback.run(bit_rate=rate, clk_hz=CLK, packets=256 if quick else 2048, seed=4,
+                         keep_latencies=True)
+        latencies[rate] = r["latencies_us"]
         out["latency_us"][str(rate)] = r["latency_us_mean"]
         out["thesis_eq_6_4_us"][str(rate)] = 1e6 * 3 * 123 / (2 * rate)
         out["air_time_us"][str(rate)] = 1e6 * 107 / rate
 
+    step("START tolerance")
     n = 200_000 if quick else 5_000_000
     out["start_tolerance_loss"] = {}
     for key in ("1e-3", "1e-2"):
@@ -173,10 +432,12 @@ def measure(quick):
         with_ = _errors(BERS[key], n, tol=1, seed=20)
         out["start_tolerance_loss"][key] = {"without": without["loss"], "with": with_["loss"],
                                             "undetected_with": with_["undetected"]}
+    step("false locks")
     fl_packets = 2000 if quick else 40_000
     out["false_locks_per_million_bits"] = {
         "without": _false_locks(1e-2, fl_packets, 0), "with": _false_locks(1e-2, fl_packets, 1)}
 
+    step("clock-recovery tolerance")
     offsets = np.round(np.arange(0.0025, 0.0601, 0.0025), 4).tolist()
     pk = 20 if quick else 120
     out["dcr_tolerance"] = {"exact_tick": {}, "thesis_clock": {}}
@@ -192,6 +453,44 @@ def measure(quick):
     # -(8 - 2j) / 176 < offset <= (7 - 2j) / 176 (the spec rounds 7 to 6).
     out["dcr_tolerance_theory"] = {
         f"jitter_{j}": {"plus": (7 - 2 * j) / 176, "minus": -(8 - 2 * j) / 176} for j in (0, 1, 2, 3)}
+    step("tolerance map")
+    dcr_map = _dcr_map(quick)
+    out["dcr_map"] = dcr_map
+
+    step("undetected floor (exact)")
+    exact, floor, reserved = _floor(quick, out["undetected_per_million"])
+    out["undetected_per_million_exact"] = exact[0]
+    out["undetected_per_million_exact_start_tolerance"] = exact[1]
+    out["undetected_floor"] = floor
+    out["reserved_check_v2"] = reserved
+
+    step("loss against BER")
+    packets = 400 if quick else 4000
+    jobs = [(rate, ber, packets, 40 + k) for k, (rate, ber) in
+            enumerate((r, b) for r in RATES for b in SWEEP_BERS)]
+    res = iter(_pool_map(_sweep_job, jobs, "  loopback sweep", unit="run"))
+    sweep = {}
+    for rate in RATES:
+        d = sweep[str(rate)] = {"ber": list(SWEEP_BERS), "loss": [], "corrected": [], "packets": packets}
+        for _ in SWEEP_BERS:
+            loss, corr = next(res)
+            d["loss"].append(loss)
+            d["corrected"].append(corr)
+    model = _closed_form(np.logspace(-4.3, -1.3, 40).tolist())
+    out["loss_vs_ber"] = sweep
+
+    step("figures")
+    # drawn into a temporary folder and moved only once all of them are done,
+    # so a failed run leaves the previous figures in place
+    dest = BUILD / "bench"
+    dest.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=dest) as tmp:
+        _figures(sweep, model, dcr_map, latencies, Path(tmp))
+        for name in FIGURES.values():
+            shutil.move(str(Path(tmp) / name), dest / name)
+    out["figures"] = {k: f"build/bench/{v}" for k, v in FIGURES.items()}
+
+    step("iCE40 size")
     tx = ice40_stat(emit(Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000), "link_tx"), "link_tx")
     rx = ice40_stat(emit(Receiver(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000), "link_rx"), "link_rx")
     out["ice40_lc"] = {"tx": tx["lc"], "rx": rx["lc"]}
