@@ -173,9 +173,7 @@ def prototype_receiver(drawn_power=140.0, coupling=0.20, bus_voltage=58.0):
         ``drawn_power``.
     """
     drawn_power = check_real(drawn_power, "Drawn power", minimum=0, above=True)
-    coupling = check_coupling(coupling)
-    if coupling == 0:
-        raise ValueError("Coupling must be a number in (0, 1), not 0.0")
+    coupling = check_coupling(coupling, positive=True)
     bus_voltage = check_real(bus_voltage, "Bus voltage", minimum=0, above=True)
     f0 = 158e3
     circuit = SeriesSeries(Coil.tuned(1.0e-3, 1.0 + 7.0, f0), Coil.tuned(49e-6, 0.3, f0),
@@ -340,6 +338,7 @@ def bus_after_dead_time(power, dead_time, capacitance=10e-3, v0=58.0, dt=10e-6):
     v0 : float, V
     dt : float, s
     """
+    power = check_real(power, "Power", minimum=0)
     dt = check_real(dt, "Time step", minimum=0, above=True)
     dead_time = check_real(dead_time, "Dead time", minimum=dt)
     r = simulate_bus(dead_time, dt, power, capacitance=capacitance, v0=v0, receiver=None)

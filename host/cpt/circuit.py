@@ -38,8 +38,8 @@ def _non_negative(name, value):
     return check_real(value, name, minimum=0)
 
 
-def check_coupling(value, what="Coupling"):
-    """Check a coupling factor ``0 <= k < 1``; return it as ``float``.
+def check_coupling(value, what="Coupling", positive=False):
+    """Check a coupling factor ``0 <= k < 1`` (``0 < k < 1`` if ``positive``); return it.
 
     Raises
     ------
@@ -48,10 +48,10 @@ def check_coupling(value, what="Coupling"):
     ValueError
         ``value`` is NaN or outside ``[0, 1)``.
     """
-    rule = f"{what} must be a number in [0, 1), not {value!r}"
+    rule = f"{what} must be a number in {'(' if positive else '['}0, 1), not {value!r}"
     if not is_real(value):
         raise TypeError(rule)
-    if not 0 <= value < 1:
+    if not (0 < value < 1 if positive else 0 <= value < 1):
         raise ValueError(rule)
     return float(value)
 

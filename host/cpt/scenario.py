@@ -211,12 +211,8 @@ class Scenario:
         check_real(self.phase_resistance, "Phase resistance", **nonneg)
         check_real(self.amplifier_idle, "Amplifier idle power", **nonneg)
         check_real(self.regen, "Regeneration", minimum=0, maximum=1)
-        check_coupling(self.k_centre, "Coupling at the centre")
-        if self.k_centre == 0:
-            raise ValueError("Coupling at the centre must be a number in (0, 1), not 0.0")
-        check_real(self.k_variation, "Coupling variation", minimum=0, maximum=1)
-        if self.k_variation == 1:
-            raise ValueError("Coupling variation must be a number in [0, 1), not 1.0")
+        check_coupling(self.k_centre, "Coupling at the centre", positive=True)
+        check_coupling(self.k_variation, "Coupling variation")
         check_real(self.drawn_power, "Drawn power", **pos)
         check_real(self.lsb, "Position LSB", **pos)
         check_bool(self.buffer_model, "Buffer model")
