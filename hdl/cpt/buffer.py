@@ -13,15 +13,9 @@ from amaranth.hdl import Module, Signal, unsigned
 from amaranth.lib import stream, wiring
 from amaranth.lib.wiring import In, Out
 
+from contract.checks import check_int, check_real
+
 __all__ = ["BufferController"]
-
-
-def _is_int(v):
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _is_num(v):
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def _codes(adc_bits, vref, divider, v_low, v_high, v_over, v_min, v_max):
@@ -61,8 +55,9 @@ class BufferController(wiring.Component):
 
     Attributes
     ----------
-    adc : In(stream.Signature(unsigned(adc_bits)))
-        Raw ADC codes; ``ready`` is always high.
+    adc : In(stream.Signature(unsigned(adc_bits), always_ready=True))
+        Raw ADC codes, one per ``valid`` (the signature of the ADC core's
+        output, ``hdl/motion/adc.py``, so the two ``wiring.connect``).
     clear : In(1)
         Release latched faults.
     shorted : Out(1)
@@ -73,27 +68,30 @@ class BufferController(wiring.Component):
         Out-of-window ADC words seen (saturating).
     codes : dict
         The integer thresholds the core compares with.
+    hold : Signal
+        Internal (not a port): cycles left of the minimum on/off time, read
+        by the proofs' invariants (``sim/cpt/formal.py``).
 
     Raises
     ------
-    ValueError
-        On a bad parameter (messages as in ``host.cpt.buffer``).
+    TypeError, ValueError
+        On a bad parameter (messages as in ``host.cpt.buffer``), also for
+        thresholds that quantise to the same ADC code.
     """
 
     def __init__(self, adc_bits=12, vref=2.5, divider=1 / 30, v_low=57.5, v_high=58.5,
                  v_over=61.0, v_min=10.0, v_max=70.0, min_on=16, min_off=16, timeout=1024,
                  error_bits=16):
-        if not _is_int(adc_bits) or not 4 <= adc_bits <= 24:
-            raise ValueError(f"ADC width must be an integer from 4 to 24, not {adc_bits!r}")
-        if not _is_num(vref) or vref <= 0:
-            raise ValueError(f"ADC reference must be a positive number of volts, not {vref!r}")
-        if not _is_num(divider) or not 0 < divider <= 1:
-            raise ValueError(f"Divider ratio must be a number in (0, 1], not {divider!r}")
+        # The checks of ``host.cpt.buffer.check_buffer_parameters``, word
+        # for word (a test holds both to the same messages).
+        adc_bits = check_int(adc_bits, "ADC width", minimum=4, maximum=24)
+        vref = check_real(vref, "ADC reference", minimum=0, above=True)
+        divider = check_real(divider, "Divider ratio", minimum=0, maximum=1, above=True)
+        volts = []
         for name, v in (("Lower threshold", v_low), ("Upper threshold", v_high),
                         ("Over-voltage limit", v_over), ("Window minimum", v_min),
                         ("Window maximum", v_max)):
-            if not _is_num(v) or v < 0:
-                raise ValueError(f"{name} must be a non-negative number of volts, not {v!r}")
+            volts.append(check_real(v, name, minimum=0))
         if not v_min < v_low < v_high < v_over <= v_max:
             raise ValueError(f"Voltages must satisfy v_min < v_low < v_high < v_over <= v_max, not "
                              f"{v_min!r} < {v_low!r} < {v_high!r} < {v_over!r} <= {v_max!r}")
@@ -103,19 +101,22 @@ class BufferController(wiring.Component):
                              f"not {v_max!r}")
         for name, v in (("Minimum on time", min_on), ("Minimum off time", min_off),
                         ("Timeout", timeout)):
-            if not _is_int(v) or v < 1:
-                raise ValueError(f"{name} must be a positive integer (cycles), not {v!r}")
-        if not _is_int(error_bits) or not 1 <= error_bits <= 32:
-            raise ValueError(f"Error counter width must be an integer from 1 to 32, not {error_bits!r}")
-        codes = _codes(adc_bits, vref, divider, v_low, v_high, v_over, v_min, v_max)
+            check_int(v, name, minimum=1)
+        c = codes = _codes(adc_bits, vref, divider, *volts)
+        if not c["min"] < c["low"] < c["high"] < c["over"] <= c["max"]:
+            raise ValueError(f"Threshold codes must satisfy min < low < high < over <= max, not "
+                             f"{c['min']} < {c['low']} < {c['high']} < {c['over']} <= {c['max']}")
+        error_bits = check_int(error_bits, "Error counter width", minimum=1, maximum=32)
         self.adc_bits = adc_bits
         self.codes = codes
         self.min_on = min_on
         self.min_off = min_off
         self.timeout = timeout
         self.error_bits = error_bits
+        # Reset starts a full minimum-on hold, as if the switch had just closed.
+        self.hold = Signal(range(max(min_on, min_off)), init=min_on - 1)
         super().__init__({
-            "adc": In(stream.Signature(unsigned(adc_bits))),
+            "adc": In(stream.Signature(unsigned(adc_bits), always_ready=True)),
             "clear": In(1),
             "shorted": Out(1, init=1),
             "fault": Out(1),
@@ -130,10 +131,7 @@ class BufferController(wiring.Component):
         c = self.codes
         code = self.adc.payload
         valid = self.adc.valid
-        m.d.comb += self.adc.ready.eq(1)
-
-        # Reset starts a full minimum-on hold, as if the switch had just closed.
-        hold = Signal(range(max(self.min_on, self.min_off)), init=self.min_on - 1)
+        hold = self.hold
         watchdog = Signal(range(self.timeout))
 
         timed_out = Signal()

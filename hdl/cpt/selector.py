@@ -10,18 +10,18 @@ the hand-over sequence and the reset behaviour are specified in
 Break before make holds by construction: the enables decode a single index
 register gated by one state (``ON``), and ``ON`` is only entered from
 ``MAKE``, which is only entered after a full ``BREAK`` + ``GAP`` (or from
-``IDLE``, itself only reached through ``GAP``).
+``IDLE``, itself only reached through ``GAP``). Reset enters ``BREAK``.
+These properties, and the mode relays' lead and lag, are proven for all time
+at the shipped configuration in ``sim/cpt/formal.py``.
 """
 
 from amaranth.hdl import Module, Signal, signed
 from amaranth.lib import data, enum, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-__all__ = ["PrimarySelector", "position_layout"]
+from contract.checks import check_int, is_int
 
-
-def _is_int(v):
-    return isinstance(v, int) and not isinstance(v, bool)
+__all__ = ["PrimarySelector", "position_layout", "State"]
 
 
 def position_layout(position_bits):
@@ -29,7 +29,41 @@ def position_layout(position_bits):
     return data.StructLayout({"x": signed(position_bits), "y": signed(position_bits)})
 
 
-class _State(enum.Enum, shape=3):
+def _check_parameters(layout, dead_zone, dead_time, mode_lead, position_bits):
+    """The checks of ``host.cpt.selector.check_selector_parameters``, word for word
+    (a test holds both to the same messages); returns the layout as a tuple."""
+    position_bits = check_int(position_bits, "Position width", minimum=2, maximum=32)
+    rule = "a non-empty sequence of rectangles"
+    if not isinstance(layout, (tuple, list)):
+        raise TypeError(f"Coil layout must be {rule}, not {layout!r}")
+    if len(layout) == 0:
+        raise ValueError(f"Coil layout must be {rule}, not {layout!r}")
+    lo, hi = -(1 << (position_bits - 1)), (1 << (position_bits - 1)) - 1
+    rects = []
+    for rect in layout:
+        if not isinstance(rect, (tuple, list)) or len(rect) != 4 or not all(is_int(v) for v in rect):
+            raise TypeError(f"Coil rectangle must be 4 integers (x_lo, x_hi, y_lo, y_hi), not {rect!r}")
+        x0, x1, y0, y1 = (int(v) for v in rect)
+        if not (x0 < x1 and y0 < y1):
+            raise ValueError(f"Coil rectangle must have x_lo < x_hi and y_lo < y_hi, not {rect!r}")
+        if not all(lo <= v <= hi + 1 for v in (x0, x1, y0, y1)):
+            raise ValueError(f"Coil rectangle must lie within the {position_bits}-bit position range, "
+                             f"not {rect!r}")
+        rects.append((x0, x1, y0, y1))
+    for i, a in enumerate(rects):
+        for b in rects[i + 1:]:
+            if a[0] < b[1] and b[0] < a[1] and a[2] < b[3] and b[2] < a[3]:
+                raise ValueError(f"Coil rectangles must not overlap, not {a!r} and {b!r}")
+    if not is_int(dead_zone):
+        raise TypeError(f"Dead zone must be a non-negative even integer, not {dead_zone!r}")
+    if dead_zone < 0 or dead_zone % 2:
+        raise ValueError(f"Dead zone must be a non-negative even integer, not {dead_zone!r}")
+    mode_lead = check_int(mode_lead, "Mode lead", minimum=1)
+    check_int(dead_time, "Dead time", minimum=2 * mode_lead + 1)
+    return tuple(rects)
+
+
+class State(enum.Enum, shape=3):
     IDLE = 0
     MAKE = 1
     ON = 2
@@ -66,6 +100,11 @@ class PrimarySelector(wiring.Component):
         0 = actuator (connected to its current amplifier).
     busy : Out(1)
         A hand-over (``BREAK``, ``GAP`` or ``MAKE``) is in progress.
+    state, timer, coil, relays : Signal
+        Internal state (not ports), read by the proofs' invariants
+        (``sim/cpt/formal.py``): the hand-over step, its countdown
+        (cycles), the coil index, and the mode register behind ``mode``
+        (not reset, see ``Reset`` in ``host/cpt/selector.py``).
 
     Raises
     ------
@@ -74,44 +113,21 @@ class PrimarySelector(wiring.Component):
     """
 
     def __init__(self, layout, dead_zone, dead_time, mode_lead=1, position_bits=20):
-        if not _is_int(position_bits) or not 2 <= position_bits <= 32:
-            raise ValueError(f"Position width must be an integer from 2 to 32, not {position_bits!r}")
-        if not isinstance(layout, (tuple, list)) or len(layout) == 0:
-            raise TypeError(f"Coil layout must be a non-empty sequence of rectangles, not {layout!r}")
-        lo, hi = -(1 << (position_bits - 1)), (1 << (position_bits - 1)) - 1
-        rects = []
-        for rect in layout:
-            if not isinstance(rect, (tuple, list)) or len(rect) != 4 \
-                    or not all(_is_int(v) for v in rect):
-                raise TypeError(f"Coil rectangle must be 4 integers (x_lo, x_hi, y_lo, y_hi), "
-                                f"not {rect!r}")
-            x0, x1, y0, y1 = rect
-            if not (x0 < x1 and y0 < y1):
-                raise ValueError(f"Coil rectangle must have x_lo < x_hi and y_lo < y_hi, not {rect!r}")
-            if not all(lo <= v <= hi + 1 for v in rect):
-                raise ValueError(f"Coil rectangle must lie within the {position_bits}-bit position "
-                                 f"range, not {rect!r}")
-            rects.append(tuple(rect))
-        for i, a in enumerate(rects):
-            for b in rects[i + 1:]:
-                if a[0] < b[1] and b[0] < a[1] and a[2] < b[3] and b[2] < a[3]:
-                    raise ValueError(f"Coil rectangles must not overlap, not {a!r} and {b!r}")
-        if not _is_int(dead_zone) or dead_zone < 0 or dead_zone % 2:
-            raise ValueError(f"Dead zone must be a non-negative even integer (position LSB), "
-                             f"not {dead_zone!r}")
-        if not _is_int(mode_lead) or mode_lead < 1:
-            raise ValueError(f"Mode lead must be a positive integer (cycles), not {mode_lead!r}")
-        if not _is_int(dead_time) or dead_time < 2 * mode_lead + 1:
-            raise ValueError(f"Dead time must be an integer of at least 2 * mode_lead + 1 = "
-                             f"{2 * mode_lead + 1} cycles, not {dead_time!r}")
-        self.layout = tuple(rects)
+        rects = _check_parameters(layout, dead_zone, dead_time, mode_lead, position_bits)
+        self.layout = rects
         self.dead_zone = dead_zone
         self.dead_time = dead_time
         self.mode_lead = mode_lead
         self.position_bits = position_bits
         n = len(rects)
+        # Reset starts a hand-over at its BREAK: enables off at once, the
+        # modes kept for mode_lead cycles (see elaborate).
+        self.state = Signal(State, init=State.BREAK)
+        self.timer = Signal(range(dead_time), init=mode_lead - 1)
+        self.coil = Signal(range(n))
+        self.relays = Signal(n, reset_less=True)
         super().__init__({
-            "position": In(stream.Signature(position_layout(position_bits))),
+            "position": In(stream.Signature(position_layout(position_bits), always_ready=True)),
             "enable": Out(n),
             "mode": Out(n),
             "busy": Out(1),
@@ -123,7 +139,6 @@ class PrimarySelector(wiring.Component):
         h = self.dead_zone // 2
         gap = self.dead_time - 2 * self.mode_lead
 
-        m.d.comb += self.position.ready.eq(1)
         x = Signal(signed(self.position_bits))
         y = Signal(signed(self.position_bits))
         with m.If(self.position.valid):
@@ -145,47 +160,51 @@ class PrimarySelector(wiring.Component):
             with m.If(inside[i]):
                 m.d.comb += [hit.eq(1), pick.eq(i)]
 
-        coil = Signal(range(n))
+        coil = self.coil
         coil_grown = Signal()
         m.d.comb += coil_grown.eq(grown.bit_select(coil, 1))
         onehot = Signal(n)
         for i in range(n):
             m.d.comb += onehot[i].eq(coil == i)
 
-        state = Signal(_State, init=_State.GAP)
-        timer = Signal(range(self.dead_time), init=self.dead_time - self.mode_lead - 1)
+        state, timer = self.state, self.timer
+        # The relays are not reset: a reset in ON drops the enable on its
+        # edge and leaves the mode for BREAK to release mode_lead cycles
+        # later, so that no relay moves with current in it, reset or not.
+        mode = self.relays
+        m.d.comb += self.mode.eq(mode)
 
         def make(m):
             with m.If(hit):
-                m.d.sync += [state.eq(_State.MAKE), timer.eq(self.mode_lead - 1), coil.eq(pick)]
+                m.d.sync += [state.eq(State.MAKE), timer.eq(self.mode_lead - 1), coil.eq(pick)]
                 for i in range(n):
-                    m.d.sync += self.mode[i].eq(pick == i)
+                    m.d.sync += mode[i].eq(pick == i)
             with m.Else():
-                m.d.sync += state.eq(_State.IDLE)
+                m.d.sync += state.eq(State.IDLE)
 
         with m.Switch(state):
-            with m.Case(_State.ON):
+            with m.Case(State.ON):
                 with m.If(~coil_grown):
-                    m.d.sync += [state.eq(_State.BREAK), timer.eq(self.mode_lead - 1),
+                    m.d.sync += [state.eq(State.BREAK), timer.eq(self.mode_lead - 1),
                                  self.enable.eq(0)]
-            with m.Case(_State.BREAK):
+            with m.Case(State.BREAK):
                 with m.If(timer == 0):
-                    m.d.sync += [state.eq(_State.GAP), timer.eq(gap - 1), self.mode.eq(0)]
+                    m.d.sync += [state.eq(State.GAP), timer.eq(gap - 1), mode.eq(0)]
                 with m.Else():
                     m.d.sync += timer.eq(timer - 1)
-            with m.Case(_State.GAP):
+            with m.Case(State.GAP):
                 with m.If(timer == 0):
                     make(m)
                 with m.Else():
                     m.d.sync += timer.eq(timer - 1)
-            with m.Case(_State.IDLE):
+            with m.Case(State.IDLE):
                 make(m)
-            with m.Case(_State.MAKE):
+            with m.Case(State.MAKE):
                 with m.If(timer == 0):
-                    m.d.sync += [state.eq(_State.ON), self.enable.eq(onehot)]
+                    m.d.sync += [state.eq(State.ON), self.enable.eq(onehot)]
                 with m.Else():
                     m.d.sync += timer.eq(timer - 1)
 
-        m.d.comb += self.busy.eq((state == _State.BREAK) | (state == _State.GAP)
-                                 | (state == _State.MAKE))
+        m.d.comb += self.busy.eq((state == State.BREAK) | (state == State.GAP)
+                                 | (state == State.MAKE))
         return m

@@ -19,6 +19,10 @@ Thresholds in codes (computed once from the volts)
       is not a bus voltage the hardware can have (open divider, shorted input,
       saturated or garbage word); it is counted and raises a range fault.
 
+    The codes must come out distinct, ``min < low < high < over <= max``;
+    thresholds that quantise to the same code (a coarse ADC) are refused at
+    construction.
+
 Switch
     ``shorted = 1`` turns the AC switch on: the secondary is shorted and no power
     is received. After every change the switch holds for at least ``min_on``
@@ -53,31 +57,38 @@ returns the registered outputs after it, as the gateware's ports read then.
 import math
 from dataclasses import dataclass
 
+from contract.checks import check_int, check_real
+
 __all__ = ["BufferController", "BufferOutputs", "check_buffer_parameters", "threshold_codes"]
-
-
-def _is_int(v):
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _is_num(v):
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def check_buffer_parameters(adc_bits, vref, divider, v_low, v_high, v_over, v_min, v_max,
                             min_on, min_off, timeout):
-    """Validate the buffer controller's parameters (same wording as the gateware)."""
-    if not _is_int(adc_bits) or not 4 <= adc_bits <= 24:
-        raise ValueError(f"ADC width must be an integer from 4 to 24, not {adc_bits!r}")
-    if not _is_num(vref) or vref <= 0:
-        raise ValueError(f"ADC reference must be a positive number of volts, not {vref!r}")
-    if not _is_num(divider) or not 0 < divider <= 1:
-        raise ValueError(f"Divider ratio must be a number in (0, 1], not {divider!r}")
+    """Validate the buffer controller's parameters (same wording as the gateware).
+
+    Returns
+    -------
+    dict
+        The threshold codes (:func:`threshold_codes`).
+
+    Raises
+    ------
+    TypeError
+        A parameter of the wrong type (a float width, a bool, a string).
+    ValueError
+        A parameter out of range, voltages out of order, or thresholds that
+        quantise to the same ADC code (the comparisons would then overlap:
+        for example a 4-bit ADC puts 58.5 V and 58.6 V both on code 13, and
+        every short would be an over-voltage fault).
+    """
+    adc_bits = check_int(adc_bits, "ADC width", minimum=4, maximum=24)
+    vref = check_real(vref, "ADC reference", minimum=0, above=True)
+    divider = check_real(divider, "Divider ratio", minimum=0, maximum=1, above=True)
+    volts = []
     for name, v in (("Lower threshold", v_low), ("Upper threshold", v_high),
                     ("Over-voltage limit", v_over), ("Window minimum", v_min),
                     ("Window maximum", v_max)):
-        if not _is_num(v) or v < 0:
-            raise ValueError(f"{name} must be a non-negative number of volts, not {v!r}")
+        volts.append(check_real(v, name, minimum=0))
     if not v_min < v_low < v_high < v_over <= v_max:
         raise ValueError(f"Voltages must satisfy v_min < v_low < v_high < v_over <= v_max, not "
                          f"{v_min!r} < {v_low!r} < {v_high!r} < {v_over!r} <= {v_max!r}")
@@ -87,9 +98,12 @@ def check_buffer_parameters(adc_bits, vref, divider, v_low, v_high, v_over, v_mi
                          f"not {v_max!r}")
     for name, v in (("Minimum on time", min_on), ("Minimum off time", min_off),
                     ("Timeout", timeout)):
-        if not _is_int(v) or v < 1:
-            raise ValueError(f"{name} must be a positive integer (cycles), not {v!r}")
-    codes = threshold_codes(adc_bits, vref, divider, v_low, v_high, v_over, v_min, v_max)
+        check_int(v, name, minimum=1)
+    codes = threshold_codes(adc_bits, vref, divider, *volts)
+    c = codes
+    if not c["min"] < c["low"] < c["high"] < c["over"] <= c["max"]:
+        raise ValueError(f"Threshold codes must satisfy min < low < high < over <= max, not "
+                         f"{c['min']} < {c['low']} < {c['high']} < {c['over']} <= {c['max']}")
     return codes
 
 
@@ -158,15 +172,13 @@ class BufferController:
                  error_bits=16):
         self.codes = check_buffer_parameters(adc_bits, vref, divider, v_low, v_high, v_over,
                                              v_min, v_max, min_on, min_off, timeout)
-        if not _is_int(error_bits) or not 1 <= error_bits <= 32:
-            raise ValueError(f"Error counter width must be an integer from 1 to 32, not {error_bits!r}")
-        self.adc_bits = adc_bits
-        self.vref = vref
-        self.divider = divider
-        self.min_on = min_on
-        self.min_off = min_off
-        self.timeout = timeout
-        self.error_bits = error_bits
+        self.error_bits = check_int(error_bits, "Error counter width", minimum=1, maximum=32)
+        self.adc_bits = int(adc_bits)
+        self.vref = float(vref)
+        self.divider = float(divider)
+        self.min_on = int(min_on)
+        self.min_off = int(min_off)
+        self.timeout = int(timeout)
         self.reset()
 
     def code(self, volts):

@@ -37,9 +37,14 @@ Hand-over sequence (one clock cycle per step; every duration in cycles)
     after it falls (the relay settles with no current). This is break before
     make by construction; the benches check it on random trajectories anyway.
 
-Reset puts the selector in ``GAP`` for ``dead_time - mode_lead`` cycles: after
-a reset no enable rises before a whole dead time has passed, whatever the
-switches were doing before.
+Reset starts a hand-over at ``BREAK`` (timer ``mode_lead - 1``): the enables
+drop on the reset edge, but the mode relays are not reset; they keep their
+position for ``mode_lead`` cycles, as after any enable falling, and ``BREAK``
+then releases them. So the relay never moves with current in it, reset
+included (a reset that also cleared the modes would open a relay on the same
+edge as the source stops). No enable rises before a whole dead time after a
+reset (``BREAK`` + ``GAP`` + ``MAKE``), whatever the switches did before. At
+power-up the modes are all "actuator" (the register's initial value).
 
 Timing of the model: :meth:`PrimarySelector.step` takes the inputs seen at a
 rising clock edge and returns the outputs registered by that edge, exactly as
@@ -48,14 +53,12 @@ registered on ``valid``; the rectangle tests use the registered position, so a
 new position acts one cycle after it is accepted.
 """
 
+from contract.checks import check_int, is_int
+
 __all__ = ["PrimarySelector", "position_code", "thesis_layout", "check_selector_parameters",
            "IDLE", "MAKE", "ON", "BREAK", "GAP"]
 
 IDLE, MAKE, ON, BREAK, GAP = range(5)
-
-
-def _is_int(v):
-    return isinstance(v, int) and not isinstance(v, bool)
 
 
 def position_code(metres, lsb=1e-6, position_bits=20):
@@ -93,34 +96,34 @@ def check_selector_parameters(layout, dead_zone, dead_time, mode_lead, position_
     ------
     TypeError, ValueError
     """
-    if not _is_int(position_bits) or not 2 <= position_bits <= 32:
-        raise ValueError(f"Position width must be an integer from 2 to 32, not {position_bits!r}")
-    if not isinstance(layout, (tuple, list)) or len(layout) == 0:
-        raise TypeError(f"Coil layout must be a non-empty sequence of rectangles, not {layout!r}")
+    position_bits = check_int(position_bits, "Position width", minimum=2, maximum=32)
+    rule = "a non-empty sequence of rectangles"
+    if not isinstance(layout, (tuple, list)):
+        raise TypeError(f"Coil layout must be {rule}, not {layout!r}")
+    if len(layout) == 0:
+        raise ValueError(f"Coil layout must be {rule}, not {layout!r}")
     lo, hi = -(1 << (position_bits - 1)), (1 << (position_bits - 1)) - 1
     rects = []
     for rect in layout:
-        if not isinstance(rect, (tuple, list)) or len(rect) != 4 or not all(_is_int(v) for v in rect):
+        if not isinstance(rect, (tuple, list)) or len(rect) != 4 or not all(is_int(v) for v in rect):
             raise TypeError(f"Coil rectangle must be 4 integers (x_lo, x_hi, y_lo, y_hi), not {rect!r}")
-        x0, x1, y0, y1 = rect
+        x0, x1, y0, y1 = (int(v) for v in rect)
         if not (x0 < x1 and y0 < y1):
             raise ValueError(f"Coil rectangle must have x_lo < x_hi and y_lo < y_hi, not {rect!r}")
-        if not all(lo <= v <= hi + 1 for v in rect):
+        if not all(lo <= v <= hi + 1 for v in (x0, x1, y0, y1)):
             raise ValueError(f"Coil rectangle must lie within the {position_bits}-bit position range, "
                              f"not {rect!r}")
-        rects.append(tuple(rect))
+        rects.append((x0, x1, y0, y1))
     for i, a in enumerate(rects):
         for b in rects[i + 1:]:
             if a[0] < b[1] and b[0] < a[1] and a[2] < b[3] and b[2] < a[3]:
                 raise ValueError(f"Coil rectangles must not overlap, not {a!r} and {b!r}")
-    if not _is_int(dead_zone) or dead_zone < 0 or dead_zone % 2:
-        raise ValueError(f"Dead zone must be a non-negative even integer (position LSB), "
-                         f"not {dead_zone!r}")
-    if not _is_int(mode_lead) or mode_lead < 1:
-        raise ValueError(f"Mode lead must be a positive integer (cycles), not {mode_lead!r}")
-    if not _is_int(dead_time) or dead_time < 2 * mode_lead + 1:
-        raise ValueError(f"Dead time must be an integer of at least 2 * mode_lead + 1 = "
-                         f"{2 * mode_lead + 1} cycles, not {dead_time!r}")
+    if not is_int(dead_zone):
+        raise TypeError(f"Dead zone must be a non-negative even integer, not {dead_zone!r}")
+    if dead_zone < 0 or dead_zone % 2:
+        raise ValueError(f"Dead zone must be a non-negative even integer, not {dead_zone!r}")
+    mode_lead = check_int(mode_lead, "Mode lead", minimum=1)
+    check_int(dead_time, "Dead time", minimum=2 * mode_lead + 1)
     return tuple(rects)
 
 
@@ -141,12 +144,13 @@ class PrimarySelector:
 
     def __init__(self, layout, dead_zone, dead_time, mode_lead=1, position_bits=20):
         self.layout = check_selector_parameters(layout, dead_zone, dead_time, mode_lead, position_bits)
-        self.dead_zone = dead_zone
-        self.dead_time = dead_time
-        self.mode_lead = mode_lead
-        self.position_bits = position_bits
-        h = dead_zone // 2
+        self.dead_zone = int(dead_zone)
+        self.dead_time = int(dead_time)
+        self.mode_lead = int(mode_lead)
+        self.position_bits = int(position_bits)
+        h = self.dead_zone // 2
         self._grown = tuple((x0 - h, x1 + h, y0 - h, y1 + h) for x0, x1, y0, y1 in self.layout)
+        self.mode = 0                     # power-up: every relay "actuator"
         self.reset()
 
     @property
@@ -160,14 +164,13 @@ class PrimarySelector:
         return self.dead_time - 2 * self.mode_lead
 
     def reset(self):
-        """State after the synchronous reset."""
-        self.state = GAP
-        self.timer = self.dead_time - self.mode_lead - 1
+        """State after the synchronous reset: ``BREAK``, enables off, modes kept."""
+        self.state = BREAK
+        self.timer = self.mode_lead - 1
         self.coil = 0
         self.x = 0
         self.y = 0
         self.enable = 0
-        self.mode = 0
         self.handovers = 0
 
     @property

@@ -46,7 +46,6 @@ class Driver:
         d.adc__valid.value = int(valid)
         d.adc__payload.value = int(code)
         d.clear.value = int(clear)
-        assert int(d.adc__ready.value) == 1, "the controller must always accept ADC words"
         await edge(d)
         want = self.model.step(valid, code, clear).as_tuple()
         got = self.read()

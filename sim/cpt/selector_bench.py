@@ -116,3 +116,32 @@ async def handover_happens_at_the_dead_zone_edges(dut):
             await drv.cycle_with(True, step, y)
     assert starts == [boundary + h, boundary - h - 1], f"hand-overs at {starts}"
     check_break_before_make(drv.trace, m.dead_time, m.mode_lead)
+
+
+@cocotb.test()
+async def reset_while_on_drops_the_enable_and_holds_the_relay(dut):
+    """A reset in ON: the enable drops on the reset edge, the mode relay
+    keeps its position for mode_lead cycles (no relay moves with current in
+    it), and no enable rises within a dead time; the model follows."""
+    drv = Driver(dut)
+    await drv.begin()
+    m = drv.model
+    a = m.layout[0]
+    x, y = (a[0] + a[1]) // 2, (a[2] + a[3]) // 2
+    for _ in range(m.dead_time + 5):
+        await drv.cycle_with(True, x, y)
+    coil = 1 << m.layout.index(a)
+    assert drv.read()[:2] == (coil, coil)
+    d = dut
+    d.rst.value = 1
+    await edge(d)
+    m.reset()
+    assert drv.read()[:2] == (0, coil), f"after the reset edge: {drv.read()}"
+    await after_drive(d)
+    d.rst.value = 0
+    drv.trace.append(drv.read()[:2])
+    for _ in range(m.dead_time + 5):
+        await drv.cycle_with(True, x, y)
+    modes = [mode for _, mode in drv.trace[-(m.dead_time + 6):]]
+    assert modes[:m.mode_lead] == [coil] * m.mode_lead and modes[m.mode_lead] == 0, modes
+    check_break_before_make(drv.trace, m.dead_time, m.mode_lead)

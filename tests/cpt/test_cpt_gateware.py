@@ -8,6 +8,7 @@ from hdl.cpt.buffer import BufferController
 from hdl.cpt.selector import PrimarySelector
 from host.cpt import selector as selector_model
 from mlcms.hdltools import emit, verilator_lint
+from sim.formal import component_ports
 
 # Small-but-real sizes: short times so that random runs see many events.
 BUFFER = dict(adc_bits=12, vref=2.5, divider=1 / 30, v_low=57.5, v_high=58.5, v_over=61.0,
@@ -23,7 +24,13 @@ SELECTOR_MINIMAL = dict(layout=((-5, 5, -5, 5), (5, 15, -5, 5), (-5, 5, 5, 15)),
 def _build(core, name):
     from sim import runner
 
-    return runner.build(name, {f"{name}.v": emit(core, name)}, name)
+    return runner.build(name, {f"{name}.v": _verilog(core, name)}, name)
+
+
+def _verilog(core, name):
+    # The always_ready streams' constant ``ready`` is no port: name the
+    # signal ports (Amaranth 0.5 refuses a Const in a top level's ports).
+    return emit(core, name, ports=component_ports(core))
 
 
 def _run(build_dir, top, module, test, params, **env):
@@ -57,6 +64,7 @@ def test_buffer_controller_matches_model_cycle_for_cycle(buffer_build, test):
 @pytest.mark.parametrize("test", [
     "random_trajectories_match_model_and_break_before_make",
     "handover_happens_at_the_dead_zone_edges",
+    "reset_while_on_drops_the_enable_and_holds_the_relay",
 ])
 def test_primary_selector_matches_model_cycle_for_cycle(selector_build, test):
     _run(selector_build, "cpt_selector", "sim.cpt.selector_bench", test, SELECTOR, CYCLES=15000)
@@ -80,10 +88,28 @@ def test_thesis_cores_emit_lint_clean_verilog():
 
     names = []
     for name, make in CORES():
-        ok, out = verilator_lint(emit(make(), name), name)
+        ok, out = verilator_lint(_verilog(make(), name), name)
         assert ok, out
         names.append(name)
     assert names == ["cpt_buffer_controller", "cpt_primary_selector"]
+
+
+def test_input_streams_are_always_ready_and_the_adc_core_connects():
+    from amaranth.hdl import Module
+    from amaranth.lib import wiring
+
+    from hdl.motion.adc import AD7476AInterface
+
+    buffer = BufferController(**BUFFER)
+    selector = PrimarySelector(**SELECTOR)
+    assert buffer.adc.signature.always_ready and selector.position.signature.always_ready
+    adc = AD7476AInterface(sample_period=100)
+    m = Module()
+    m.submodules.adc = adc
+    m.submodules.buffer = buffer
+    m.submodules.selector = selector
+    wiring.connect(m, adc.sample, buffer.adc)
+    assert "connected" in emit(m, "connected", ports=[buffer.shorted, selector.enable])
 
 
 def test_gateware_thesis_layout_is_the_host_models_layout():

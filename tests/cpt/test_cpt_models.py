@@ -98,6 +98,18 @@ def test_no_enable_rises_within_a_dead_time_of_reset():
     assert first + 1 == 30 and sel.state == ON     # trace[i] follows edge i + 1
 
 
+def test_reset_drops_the_enable_at_once_and_releases_the_relay_a_mode_lead_later():
+    # docs/cpt.md: the relay never moves with current in it, reset included.
+    sel = thesis_selector(dead_time=30, mode_lead=5)
+    settle(sel, 5000)
+    assert (sel.enable, sel.mode) == (1 << 1, 1 << 1)
+    sel.reset()
+    trace = [(sel.enable, sel.mode)] + [sel.step(True, 5000, 0) for _ in range(30)]
+    assert [en for en, _ in trace[:30]] == [0] * 30 and trace[30][0] == 1 << 1
+    assert [mode for _, mode in trace[:5]] == [1 << 1] * 5      # held mode_lead cycles
+    assert trace[5][1] == 0 and trace[25][1] == 1 << 1          # actuator, then MAKE
+
+
 def test_random_trajectories_on_the_model_never_make_before_break():
     rnd = random.Random(7)
     sel = PrimarySelector(thesis_layout(lsb=1e-4), 10, 9, 2, position_bits=16)
@@ -123,20 +135,28 @@ def test_break_before_make_check_catches_a_violation():
 
 
 SELECTOR_ERRORS = [
-    (dict(position_bits=1), ValueError, "Position width must be an integer from 2 to 32, not 1"),
-    (dict(layout=()), TypeError, "Coil layout must be a non-empty sequence of rectangles, not ()"),
+    (dict(position_bits=1), ValueError, "Position width must be an integer in 2..32, not 1"),
+    (dict(position_bits=20.0), TypeError, "Position width must be an integer in 2..32, not 20.0"),
+    (dict(position_bits=True), TypeError, "Position width must be an integer in 2..32, not True"),
+    (dict(layout=()), ValueError, "Coil layout must be a non-empty sequence of rectangles, not ()"),
+    (dict(layout=5), TypeError, "Coil layout must be a non-empty sequence of rectangles, not 5"),
     (dict(layout=((0, 1, 0),)), TypeError,
      "Coil rectangle must be 4 integers (x_lo, x_hi, y_lo, y_hi), not (0, 1, 0)"),
+    (dict(layout=((0, 1, 0, 1.0),)), TypeError,
+     "Coil rectangle must be 4 integers (x_lo, x_hi, y_lo, y_hi), not (0, 1, 0, 1.0)"),
     (dict(layout=((1, 0, 0, 1),)), ValueError,
      "Coil rectangle must have x_lo < x_hi and y_lo < y_hi, not (1, 0, 0, 1)"),
     (dict(layout=((0, 1 << 20, 0, 1),)), ValueError,
      "Coil rectangle must lie within the 20-bit position range, not (0, 1048576, 0, 1)"),
     (dict(layout=((0, 10, 0, 10), (5, 15, 5, 15))), ValueError,
      "Coil rectangles must not overlap, not (0, 10, 0, 10) and (5, 15, 5, 15)"),
-    (dict(dead_zone=3), ValueError, "Dead zone must be a non-negative even integer (position LSB), not 3"),
-    (dict(mode_lead=0), ValueError, "Mode lead must be a positive integer (cycles), not 0"),
-    (dict(dead_time=10, mode_lead=5), ValueError,
-     "Dead time must be an integer of at least 2 * mode_lead + 1 = 11 cycles, not 10"),
+    (dict(dead_zone=3), ValueError, "Dead zone must be a non-negative even integer, not 3"),
+    (dict(dead_zone=-2), ValueError, "Dead zone must be a non-negative even integer, not -2"),
+    (dict(dead_zone=2.0), TypeError, "Dead zone must be a non-negative even integer, not 2.0"),
+    (dict(mode_lead=0), ValueError, "Mode lead must be a positive integer, not 0"),
+    (dict(mode_lead=True), TypeError, "Mode lead must be a positive integer, not True"),
+    (dict(dead_time=10, mode_lead=5), ValueError, "Dead time must be an integer >= 11, not 10"),
+    (dict(dead_time=30.0), TypeError, "Dead time must be an integer >= 11, not 30.0"),
 ]
 
 
@@ -193,24 +213,45 @@ def test_buffer_error_counter_saturates():
 
 
 BUFFER_ERRORS = [
-    (dict(adc_bits=3), "ADC width must be an integer from 4 to 24, not 3"),
-    (dict(vref=0), "ADC reference must be a positive number of volts, not 0"),
-    (dict(divider=2), "Divider ratio must be a number in (0, 1], not 2"),
-    (dict(v_low=-1), "Lower threshold must be a non-negative number of volts, not -1"),
-    (dict(v_low=59.0), "Voltages must satisfy v_min < v_low < v_high < v_over <= v_max, not "
-                       "10.0 < 59.0 < 58.5 < 61.0 <= 70.0"),
-    (dict(v_max=80.0, v_over=61.0), "Window maximum must be below the ADC full scale of 75 V, not 80.0"),
-    (dict(min_on=0), "Minimum on time must be a positive integer (cycles), not 0"),
-    (dict(min_off=1.5), "Minimum off time must be a positive integer (cycles), not 1.5"),
-    (dict(timeout=0), "Timeout must be a positive integer (cycles), not 0"),
-    (dict(error_bits=0), "Error counter width must be an integer from 1 to 32, not 0"),
+    (dict(adc_bits=3), ValueError, "ADC width must be an integer in 4..24, not 3"),
+    (dict(adc_bits=12.0), TypeError, "ADC width must be an integer in 4..24, not 12.0"),
+    (dict(adc_bits=True), TypeError, "ADC width must be an integer in 4..24, not True"),
+    (dict(vref=0), ValueError, "ADC reference must be a positive number, not 0"),
+    (dict(vref="2.5"), TypeError, "ADC reference must be a positive number, not '2.5'"),
+    (dict(vref=float("nan")), ValueError, "ADC reference must be a positive number, not nan"),
+    (dict(divider=2), ValueError, "Divider ratio must be a number > 0 and <= 1, not 2"),
+    (dict(v_low=-1), ValueError, "Lower threshold must be a non-negative number, not -1"),
+    (dict(v_high=None), TypeError, "Upper threshold must be a non-negative number, not None"),
+    (dict(v_low=59.0), ValueError, "Voltages must satisfy v_min < v_low < v_high < v_over <= v_max, "
+                                   "not 10.0 < 59.0 < 58.5 < 61.0 <= 70.0"),
+    (dict(v_max=80.0, v_over=61.0), ValueError,
+     "Window maximum must be below the ADC full scale of 75 V, not 80.0"),
+    (dict(min_on=0), ValueError, "Minimum on time must be a positive integer, not 0"),
+    (dict(min_off=1.5), TypeError, "Minimum off time must be a positive integer, not 1.5"),
+    (dict(timeout=0), ValueError, "Timeout must be a positive integer, not 0"),
+    (dict(error_bits=0), ValueError, "Error counter width must be an integer in 1..32, not 0"),
+    (dict(error_bits=False), TypeError, "Error counter width must be an integer in 1..32, not False"),
+    # Issue 10: a 4-bit ADC puts 58.5 V (12.48) and 58.6 V (12.50) both on
+    # code 13 (ceil), so every short would be an over-voltage fault.
+    (dict(adc_bits=4, v_over=58.6), ValueError,
+     "Threshold codes must satisfy min < low < high < over <= max, not 3 < 12 < 13 < 13 <= 14"),
+    # A 56 V window minimum on a 4-bit ADC lands on the release code (11.95
+    # -> 12 by ceil, 57.5 V 12.27 -> 12 by floor): no word could release.
+    (dict(adc_bits=4, v_min=56.0, v_low=57.5), ValueError,
+     "Threshold codes must satisfy min < low < high < over <= max, not 12 < 12 < 13 < 14 <= 14"),
 ]
 
 
 @pytest.mark.parametrize("cls", [BufferController, BufferCore], ids=["model", "core"])
-@pytest.mark.parametrize("changes,message", BUFFER_ERRORS)
-def test_bad_buffer_parameters_are_rejected_with_exact_messages(cls, changes, message):
-    assert rejection(ValueError, cls, **changes) == message
+@pytest.mark.parametrize("changes,exc,message", BUFFER_ERRORS)
+def test_bad_buffer_parameters_are_rejected_with_exact_messages(cls, changes, exc, message):
+    assert rejection(exc, cls, **changes) == message
+
+
+def test_four_bit_adc_with_distinct_codes_is_accepted():
+    # 10, 57.5, 58.5, 61, 70 V -> 2.13, 12.27, 12.48, 13.01, 14.93 codes.
+    assert BufferController(adc_bits=4).codes == {"low": 12, "high": 13, "over": 14, "min": 3,
+                                                  "max": 14}
 
 
 def test_buffer_model_releases_no_sooner_than_the_min_on_th_edge_after_reset():
