@@ -58,8 +58,8 @@ def add_arguments(p):
     p.add_argument("--dt", type=float, default=None, metavar="S",
                    help="bus sample, s, 10 us..1 ms (default 50 us, with --quick 200 us)")
     p.add_argument("--quick", action="store_true",
-                   help="coarser runs (measured on this 2-core machine, shared/busy: about 35 s; "
-                        "the full run about 70 s)")
+                   help="coarser runs: 200 us bus sample, fewer points (measured on this 2-core "
+                        "machine, shared/busy: 4-8 s; the full run 32 s)")
     p.add_argument("--out", default=str(BUILD / "cpt"), metavar="DIR",
                    help="folder for the PNG plots (default build/cpt); made if missing")
 
