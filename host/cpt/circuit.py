@@ -172,23 +172,37 @@ class SeriesSeries:
     @property
     def z2(self):
         """Secondary impedance (eq. 3.4), complex ohm."""
-        return complex(self.secondary.resistance + self.load, self.secondary.reactance(self.frequency))
+        return self._z2(self.load)
 
     @property
     def reflected_impedance(self):
         """Reflected impedance ``Z_R = omega^2 M^2 / Z2`` (eq. 3.5), complex ohm."""
-        return (self.omega * self.mutual) ** 2 / self.z2
+        return self._reflected(self._z2(self.load))
 
     @property
     def z1(self):
         """Impedance seen by the source (eq. 3.8), complex ohm."""
-        return complex(self.primary.resistance, self.primary.reactance(self.frequency)) \
-            + self.reflected_impedance
+        return self._z1(self._z2(self.load))
 
     @property
     def gain(self):
         """Current gain ``G = I2 / I1`` (eq. 3.12 before tuning), complex."""
-        return 1j * self.omega * self.mutual / self.z2
+        return self._gain(self._z2(self.load))
+
+    # Eqs. 3.4, 3.5, 3.8 and 3.12 for a given Z2, so that :meth:`solve` can
+    # try many loads without building a circuit for each.
+    def _z2(self, load):
+        return complex(self.secondary.resistance + load, self.secondary.reactance(self.frequency))
+
+    def _reflected(self, z2):
+        return (self.omega * self.mutual) ** 2 / z2
+
+    def _z1(self, z2):
+        return complex(self.primary.resistance, self.primary.reactance(self.frequency)) \
+            + self._reflected(z2)
+
+    def _gain(self, z2):
+        return 1j * self.omega * self.mutual / z2
 
     def phasors(self, v1):
         """RMS phasors ``(I1, I2)`` for a source of RMS voltage ``v1`` (V), A."""
@@ -200,14 +214,9 @@ class SeriesSeries:
         Unchecked: for inner loops (a rectifier's load search) that would
         otherwise build a circuit per trial load.
         """
-        w = self.omega
-        wm = w * self.mutual
-        s = self.secondary
-        z2 = complex(s.resistance + load, w * s.inductance - 1.0 / (w * s.capacitance))
-        p = self.primary
-        z1 = complex(p.resistance, w * p.inductance - 1.0 / (w * p.capacitance)) + wm * wm / z2
-        i1 = v1 / z1
-        return i1, 1j * wm / z2 * i1
+        z2 = self._z2(load)
+        i1 = v1 / self._z1(z2)
+        return i1, self._gain(z2) * i1
 
     def powers(self, v1):
         """``(P_in, P_out)`` for RMS source voltage ``v1``, W (eqs. 3.13-3.14).

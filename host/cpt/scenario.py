@@ -89,9 +89,7 @@ class BeamMove:
 
     def at(self, t):
         """``(position, velocity, acceleration)`` at ``t`` s into the move."""
-        return self._at(check_real(t, "Time"))
-
-    def _at(self, t):
+        t = check_real(t, "Time")
         s = 1.0 if self.distance >= 0 else -1.0
         ta, tc, a, v = self.ramp, self.coast, self.accel, self.speed
         w = math.pi / ta
@@ -225,11 +223,6 @@ class Scenario:
         return replace(self, **changes)
 
     @property
-    def k_corner(self):
-        """Coupling at the corner of the workspace (:func:`coupling_map`)."""
-        return self.k_centre * (1 - self.k_variation)
-
-    @property
     def dead_cycles(self):
         """Dead time in bus samples (the selector's ``dead_time``)."""
         return int(round(self.dead_time / self.dt))
@@ -250,7 +243,7 @@ def coupling_map(scenario, dx, dy):
     ``k = k_centre (1 - k_variation (r / r_corner)^2)`` with ``r_corner``
     the distance to the corner of the workspace, half a coil pitch along both
     axes (26.7 mm; ch. 4.4's diagonal runs to 27 mm): ``k_centre`` with the
-    centres aligned, ``k_corner`` at the corner and beyond.
+    centres aligned, ``k_centre (1 - k_variation)`` at the corner and beyond.
     """
     if not isinstance(scenario, Scenario):
         raise TypeError(f"Scenario must be a Scenario, not {scenario!r}")
@@ -335,7 +328,7 @@ class _Beam:
         u = (t - self.offset) % self.cycle
         for (x0, m), duration in zip(self.moves, self.durations):
             if u < duration:
-                x, v, a = m._at(u)
+                x, v, a = m.at(u)
                 return x0 + x, v, a
             u -= duration
             if u < self.dwell:

@@ -174,6 +174,9 @@ def run(args):
     print(f"  energy used on platform    {summ['energy_used_j']:.2f} J "
           f"(mean {summ['mean_load_w']:.1f} W, peak {summ['peak_load_w']:.1f} W)")
     print(f"  efficiency (used + stored) / drawn  {summ['efficiency'] * 100:.1f} %")
+    half = sc.PITCH / 2
+    print(f"  coupling (assumed map)     {sc.coupling_map(s, 0.0, 0.0):.3f} with the centres aligned, "
+          f"{sc.coupling_map(s, half, half):.3f} at the workspace corner")
     print(f"  minimum bus voltage        {summ['min_bus_v']:.3f} V (limit {s.v_limit} V)")
     for i, (v0, v1) in enumerate(summ["handover_drops_v"], 1):
         print(f"  hand-over {i}: bus {v0:.2f} V -> {v1:.2f} V (drop {v0 - v1:.2f} V)")

@@ -103,7 +103,7 @@ def test_coupling_map_meets_what_the_thesis_states_of_the_final_secondary():
     corner = sc.coupling_map(s, half, half)
     # ch. 4.4: 0.22 is the highest coupling obtainable at the workspace corner.
     assert corner <= 0.22
-    assert corner == pytest.approx(s.k_corner) and centre == pytest.approx(s.k_centre)
+    assert centre == pytest.approx(0.22) and corner == pytest.approx(0.22 * 0.88)
     # ch. 8.2: the final prototype varies by under 12 % and keeps a mean above 0.2.
     diagonal = [sc.coupling_map(s, d, d) for d in np.linspace(0, half, 101)]
     assert (max(diagonal) - min(diagonal)) / max(diagonal) <= 0.12 + 1e-12
