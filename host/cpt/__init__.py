@@ -6,4 +6,7 @@
 - :mod:`host.cpt.selector`: bit-exact model of the primary selector core.
 - :mod:`host.cpt.buffer`: bit-exact model of the buffer controller core.
 - :mod:`host.cpt.scenario`: the long-stroke study of ch. 7.5.3.
+- :mod:`host.cpt.figures`: the thesis figures as plain data (``mlcms cpt`` and
+  ``mlcms bench cpt`` plot and report them; the plots are in
+  :mod:`mlcms.plots.cpt`).
 """
