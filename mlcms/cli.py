@@ -39,6 +39,7 @@ COMMANDS = {
     "bench": ("mlcms.commands.bench", "run a benchmark and write build/bench/AREA.json"),
     "cpt": ("mlcms.commands.cpt", "contactless power transfer study (plots and summary)"),
     "actuator": ("mlcms.commands.actuator", "planar actuator commutation study (plots)"),
+    "control": ("mlcms.commands.control", "closed-loop wireless motion-control study (plots and summary)"),
 }
 
 

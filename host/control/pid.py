@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize, signal
+from scipy import optimize
 
 from contract.checks import check_real
 
@@ -54,15 +54,57 @@ class PIDDesign:
 
     def discrete(self, fs):
         """Tustin discretisation at ``fs`` (Hz): ``(b, a)`` in powers of ``z^-1``."""
-        num, den = self.continuous()
-        b, a = signal.bilinear(num, den, fs)
-        return b / a[0], a / a[0]
+        key = (self, fs)
+        if key not in _DISCRETE:
+            if len(_DISCRETE) > 20_000:   # the tuner makes many designs; keep the cache bounded
+                _DISCRETE.clear()
+            num, den = self.continuous()
+            b, a = tustin(num, den, fs)
+            _DISCRETE[key] = (b / a[0], a / a[0])
+        return _DISCRETE[key]
 
     def response(self, f, fs):
         """``C(e^{j w T})`` of the discretised controller at frequencies ``f`` (Hz)."""
         b, a = self.discrete(fs)
         zi = np.exp(-2j * np.pi * np.asarray(f, dtype=float) / fs)
         return np.polyval(b[::-1], zi) / np.polyval(a[::-1], zi)
+
+
+_DISCRETE = {}
+
+
+def _tustin_basis(n):
+    """Rows ``(1 - z^-1)^i (1 + z^-1)^(n - i)``, ascending powers, ``i = 0..n``."""
+    rows = []
+    for i in range(n + 1):
+        t = np.array([1.0])
+        for _ in range(i):
+            t = np.convolve(t, [1.0, -1.0])
+        for _ in range(n - i):
+            t = np.convolve(t, [1.0, 1.0])
+        rows.append(t)
+    return np.array(rows)
+
+
+_BASIS = {}
+
+
+def tustin(num, den, fs):
+    """``s = 2 fs (1 - z^-1) / (1 + z^-1)`` substituted into ``num / den`` (descending
+    powers of ``s``); returns ``(b, a)`` in ascending powers of ``z^-1``
+    (what ``scipy.signal.bilinear`` gives, a hundred times faster; a test holds
+    the two together)."""
+    n = max(len(num), len(den)) - 1
+    if n not in _BASIS:
+        _BASIS[n] = _tustin_basis(n)
+    basis = _BASIS[n]
+    scale = (2.0 * fs) ** np.arange(n + 1)
+
+    def sub(p):
+        c = np.zeros(n + 1)
+        c[:len(p)] = np.asarray(p, float)[::-1]   # c[i]: coefficient of s^i
+        return (c * scale) @ basis
+    return sub(num), sub(den)
 
 
 class DiscretePID:
