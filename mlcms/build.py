@@ -12,29 +12,18 @@ from pathlib import Path
 from . import BUILD
 
 
-def link_cores():
-    from hdl.link.params import THESIS_CLK_HZ
-    from hdl.link.receiver import Receiver
-    from hdl.link.transmitter import Transmitter
-
-    rate = 1_280_000
-    yield "link_tx", lambda: Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=rate, mode="free")
-    yield "link_tx_triggered", lambda: Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=rate, mode="triggered")
-    yield "link_rx", lambda: Receiver(clk_hz=THESIS_CLK_HZ, bit_rate=rate)
-
-
 def cores():
-    """``(name, factory)`` of every core the build emits."""
-    yield from link_cores()
-    # Each subsystem lists its cores at the prototype's numbers.
-    for module in ("hdl.motion.cores", "hdl.cpt.cores"):
-        try:
-            mod = __import__(module, fromlist=["CORES"])
-        except ModuleNotFoundError as e:
-            if e.name == module:
-                continue
-            raise
-        yield from mod.CORES()
+    """``(name, factory)`` of every core the build emits.
+
+    Each subsystem lists its cores in ``hdl/<subsystem>/cores.py``, imported
+    here by name: a missing list fails the build instead of shrinking it.
+    """
+    from hdl.cpt import cores as cpt
+    from hdl.link import cores as link
+    from hdl.motion import cores as motion
+
+    for subsystem in (link, motion, cpt):
+        yield from subsystem.CORES()
 
 
 def say(text):
@@ -46,7 +35,7 @@ def build_all(out=None):
 
     from hdl.link.params import THESIS_CLK_HZ
 
-    from .hdltools import emit, ice40_fmax, ice40_stat, verilator_lint
+    from .toolchain import emit, ice40_fmax, ice40_stat, lint
 
     out = Path(out) if out else BUILD
     vdir = out / "verilog"
@@ -58,7 +47,7 @@ def build_all(out=None):
         say(f"[{i}/{len(items)}] {name}: emit, lint, synthesise, place and route for iCE40 UP5K ...")
         text = emit(make(), name)
         (vdir / f"{name}.v").write_text(text)
-        ok, log = verilator_lint(text, name)
+        ok, log = lint(text, name)
         if not ok:
             failures.append(name)
             (vdir / f"{name}.lint.txt").write_text(log)

@@ -1,7 +1,7 @@
 """Shared test helpers.
 
-cocotb benches run through :mod:`sim.runner`; a bench whose simulator is
-missing skips with the reason instead of passing silently.
+cocotb benches run through :func:`mlcms.toolchain.run_bench`; a bench whose
+simulator is missing skips with the reason instead of passing silently.
 """
 
 import pytest
@@ -9,7 +9,7 @@ import pytest
 
 @pytest.fixture(scope="session")
 def sim_name():
-    from sim.runner import SimulatorMissing, simulator
+    from mlcms.toolchain import SimulatorMissing, simulator
 
     try:
         return simulator()

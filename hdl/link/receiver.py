@@ -1,16 +1,17 @@
 """Link receiver: synchroniser, DCR, START detector, Hamming, 8b10b, CRC."""
 
 from amaranth import Cat, Const, Module, Mux, Signal
-from amaranth.lib import crc, data, wiring
+from amaranth.lib import crc, data, stream, wiring
 from amaranth.lib.cdc import FFSynchronizer
 from amaranth.lib.wiring import In, Out
 
-from . import hamming
+from contract.checks import check_int
+
+from . import format as fmt
 from .dcr import ClockRecovery
 from .line8b10b import Decoder
 from .params import OVERSAMPLING, check_bit_rate, check_clk_hz
 from .strobe import FractionalStrobe
-from .transmitter import PACKET_BITS, START_WIRE
 
 COUNTERS = ("start_seen", "ok", "corrected", "ecc", "code", "crc")
 
@@ -20,11 +21,11 @@ def stats_layout(width):
 
 
 #: Received packets: one ``valid`` cycle per accepted packet; ``payload``
-#: holds the last valid payload in between. A receiver cannot wait, so this
-#: is not a stream with ``ready``.
-PacketSignature = wiring.Signature({"valid": Out(1), "payload": Out(64), "corrected": Out(1)})
+#: holds the last valid packet in between. A receiver cannot wait: the
+#: stream is ``always_ready``.
+PacketSignature = stream.Signature(fmt.PacketLayout, always_ready=True)
 #: Recovered bits: one ``valid`` cycle per bit.
-BitSignature = wiring.Signature({"valid": Out(1), "data": Out(1)})
+BitSignature = stream.Signature(1, always_ready=True)
 
 
 class Receiver(wiring.Component):
@@ -59,9 +60,10 @@ class Receiver(wiring.Component):
     ----------
     rx : In(1)
         The line, asynchronous (synchronised inside).
-    packet : Out(PacketSignature)
-        One ``valid`` cycle per accepted packet.
-    bit : Out(BitSignature)
+    packet : Out(stream.Signature(PacketLayout, always_ready=True))
+        One ``valid`` cycle per accepted packet; ``payload.data`` (64 bits)
+        and ``payload.corrected`` (a bit was corrected).
+    bit : Out(stream.Signature(1, always_ready=True))
         The recovered bit stream (for monitoring and the benches).
     stats : Out(stats_layout(counter_width))
         START seen, packets ok, corrected, dropped for ecc, code and crc.
@@ -70,11 +72,8 @@ class Receiver(wiring.Component):
     def __init__(self, *, clk_hz, bit_rate, start_tolerance=1, counter_width=32):
         check_clk_hz(clk_hz)
         check_bit_rate(bit_rate, clk_hz, OVERSAMPLING)
-        if start_tolerance not in (0, 1) or isinstance(start_tolerance, bool):
-            raise ValueError(f"START tolerance must be 0 or 1, not {start_tolerance!r}")
-        if not isinstance(counter_width, int) or isinstance(counter_width, bool) \
-                or not 1 <= counter_width <= 64:
-            raise ValueError(f"Counter width must be an integer in 1..64, not {counter_width!r}")
+        check_int(start_tolerance, "START tolerance", minimum=0, maximum=1)
+        check_int(counter_width, "Counter width", minimum=1, maximum=64)
         self.clk_hz = clk_hz
         self.bit_rate = bit_rate
         self.start_tolerance = start_tolerance
@@ -93,7 +92,7 @@ class Receiver(wiring.Component):
         m.submodules.tick = tick = FractionalStrobe(self.clk_hz, OVERSAMPLING * self.bit_rate)
         m.submodules.dcr = dcr = ClockRecovery()
         m.d.comb += [dcr.tick.eq(tick.strobe), dcr.line.eq(line),
-                     self.bit.valid.eq(dcr.bit_valid), self.bit.data.eq(dcr.bit)]
+                     self.bit.valid.eq(dcr.bit_valid), self.bit.payload.eq(dcr.bit)]
 
         # window[k] is the k-th bit in wire order of a would-be packet. The
         # stages below work on the window as it is after this cycle's bit,
@@ -102,36 +101,36 @@ class Receiver(wiring.Component):
         #   B: ten 8b10b decoders, each for both running disparities;
         #   C: the disparity chain (a 2:1 mux per group) and the CRC;
         #   D: CRC compare, output and counters.
-        window = Signal(PACKET_BITS)
-        upcoming = Signal(PACKET_BITS)
+        window = Signal(fmt.PACKET_BITS)
+        upcoming = Signal(fmt.PACKET_BITS)
         m.d.comb += upcoming.eq(Cat(window[1:], dcr.bit))
         with m.If(dcr.bit_valid):
             m.d.sync += window.eq(upcoming)
 
         # Stage A
-        head = upcoming[:16] ^ Const(START_WIRE, 16)
+        head = upcoming[:fmt.START_BITS] ^ Const(fmt.START_WIRE, fmt.START_BITS)
         if self.start_tolerance:
             ones = Signal(range(17))
-            m.d.comb += ones.eq(sum(head[i] for i in range(16)))
+            m.d.comb += ones.eq(sum(head[i] for i in range(fmt.START_BITS)))
             match = ones <= self.start_tolerance
         else:
             match = head == 0
-        protected = upcoming[16:]
-        indices = hamming.wire_indices()
+        protected = upcoming[fmt.START_BITS:]
+        indices = fmt.wire_indices()
         syndrome = Signal(7)
         for k in range(7):
             m.d.comb += syndrome[k].eq(
                 Cat(*(protected[p] for p, i in enumerate(indices) if i >> k & 1)).xor())
-        flip = Signal(hamming.PROTECTED_BITS)
+        flip = Signal(fmt.PROTECTED_BITS)
         with m.Switch(syndrome):
             for p, i in enumerate(indices):
                 with m.Case(i):
                     m.d.comb += flip.eq(1 << p)
         s1_valid, s1_ecc, s1_fixed = Signal(), Signal(), Signal()
-        s1_bits = Signal(hamming.PROTECTED_BITS)
+        s1_bits = Signal(fmt.PROTECTED_BITS)
         m.d.sync += [
             s1_valid.eq(dcr.bit_valid & match),
-            s1_ecc.eq(syndrome > hamming.PROTECTED_BITS),
+            s1_ecc.eq(syndrome > fmt.PROTECTED_BITS),
             s1_fixed.eq(syndrome != 0),
             s1_bits.eq(protected ^ flip),
         ]
@@ -183,8 +182,8 @@ class Receiver(wiring.Component):
             with m.Elif(~crc_ok):
                 m.d.sync += st.crc.eq(st.crc + 1)
             with m.Else():
-                m.d.sync += [self.packet.valid.eq(1), self.packet.payload.eq(s3_payload),
-                             self.packet.corrected.eq(s3_fixed)]
+                m.d.sync += [self.packet.valid.eq(1), self.packet.payload.data.eq(s3_payload),
+                             self.packet.payload.corrected.eq(s3_fixed)]
                 with m.If(s3_fixed):
                     m.d.sync += st.corrected.eq(st.corrected + 1)
                 with m.Else():

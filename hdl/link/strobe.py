@@ -6,6 +6,8 @@ from amaranth import Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
+from contract.checks import check_int
+
 from .params import check_clk_hz
 
 
@@ -34,8 +36,7 @@ class FractionalStrobe(wiring.Component):
 
     def __init__(self, clk_hz, rate_hz):
         check_clk_hz(clk_hz)
-        if not isinstance(rate_hz, int) or isinstance(rate_hz, bool) or rate_hz <= 0:
-            raise TypeError(f"Rate must be a positive integer, not {rate_hz!r}")
+        check_int(rate_hz, "Rate", minimum=1)
         if rate_hz > clk_hz:
             raise ValueError(f"Rate {rate_hz} Hz is higher than the clock frequency {clk_hz} Hz")
         g = gcd(clk_hz, rate_hz)

@@ -1,26 +1,27 @@
 """Link transmitter: START, then BODY and CHECK from a payload latched late."""
 
 from amaranth import Const, Module, Mux, Signal
-from amaranth.lib import crc, wiring
+from amaranth.lib import crc, stream, wiring
 from amaranth.lib.wiring import In, Out
 
+from contract.checks import check_choice
+
+from .format import BODY_BITS, PACKET_BITS, PAYLOAD_BITS, START, START_BITS, START_WIRE
 from .line8b10b import Encoder
 from .params import check_bit_rate, check_clk_hz
 from .strobe import FractionalStrobe
 
-START = 0xAAFE
-PACKET_BITS = 123
 MODES = ("free", "triggered")
-# START in wire order: bit i is the i-th bit sent.
-START_WIRE = int(f"{START:016b}"[::-1], 2)
+#: The payload the transmitter samples whenever it likes: ``ready`` is the latch.
+PayloadSignature = stream.Signature(PAYLOAD_BITS, always_valid=True)
 
 
 class Transmitter(wiring.Component):
     """Serialise 64-bit payloads into link packets (``docs/link.md``).
 
     The payload is sampled in the cycle before the first BODY bit goes on the
-    line (``latch`` is high in that cycle), so it is as fresh as it can be;
-    nothing is added in front of the air time.
+    line (``data.ready`` is high in that cycle: the late latch), so it is as
+    fresh as it can be; nothing is added in front of the air time.
 
     Parameters
     ----------
@@ -36,32 +37,30 @@ class Transmitter(wiring.Component):
 
     Attributes
     ----------
-    payload : In(64)
+    data : In(stream.Signature(64, always_valid=True))
+        The payload; ``data.ready`` (the latch) is high in the cycle it is
+        sampled.
     trigger : In(1)
         Start a packet (``"triggered"`` mode). A trigger while a packet is
         on the line is ignored and counted in ``overruns``.
     tx : Out(1)
         Line output (registered).
-    latch : Out(1)
-        High in the cycle ``payload`` is sampled.
     busy : Out(1)
         A packet is on the line.
     overruns : Out(16)
         Triggers ignored because a packet was on the line (wraps).
     """
 
-    payload: In(64)
+    data: In(PayloadSignature)
     trigger: In(1)
     tx: Out(1)
-    latch: Out(1)
     busy: Out(1)
     overruns: Out(16)
 
     def __init__(self, *, clk_hz, bit_rate, mode="free"):
         check_clk_hz(clk_hz)
         check_bit_rate(bit_rate, clk_hz)
-        if mode not in MODES:
-            raise ValueError(f"Mode must be one of 'free', 'triggered', not {mode!r}")
+        check_choice(mode, "Mode", MODES)
         self.clk_hz = clk_hz
         self.bit_rate = bit_rate
         self.mode = mode
@@ -69,6 +68,8 @@ class Transmitter(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
+        latch = self.data.ready
+        payload = self.data.payload
         m.submodules.rate = rate = FractionalStrobe(self.clk_hz, self.bit_rate)
         m.submodules.enc = enc = Encoder()
         m.submodules.crc = crc_unit = crc.catalog.CRC16_USB(data_width=8).create()
@@ -90,11 +91,11 @@ class Transmitter(wiring.Component):
         # done 8 cycles later, long before group 8 needs it.
         crc_step = Signal(range(9), init=8)
         m.d.comb += [
-            crc_unit.start.eq(self.latch),
-            crc_unit.data.eq(Mux(self.latch, self.payload[:8], latched.word_select(crc_step, 8))),
-            crc_unit.valid.eq(self.latch | (crc_step < 8)),
+            crc_unit.start.eq(latch),
+            crc_unit.data.eq(Mux(latch, payload[:8], latched.word_select(crc_step, 8))),
+            crc_unit.valid.eq(latch | (crc_step < 8)),
         ]
-        with m.If(self.latch):
+        with m.If(latch):
             m.d.sync += crc_step.eq(1)
         with m.Elif(crc_step < 8):
             m.d.sync += crc_step.eq(crc_step + 1)
@@ -121,9 +122,9 @@ class Transmitter(wiring.Component):
                     else:
                         m.d.comb += byte.eq(crc_bytes[8 * (g - 8):8 * (g - 7)])
         m.d.comb += [
-            enc.data.eq(Mux(self.latch, self.payload[:8], byte)),
-            enc.rd_in.eq(Mux(self.latch, 0, rd)),
-            self.latch.eq(step & (nxt == 16)),
+            enc.data.eq(Mux(latch, payload[:8], byte)),
+            enc.rd_in.eq(Mux(latch, 0, rd)),
+            latch.eq(step & (nxt == START_BITS)),
             self.busy.eq(~idle),
         ]
 
@@ -142,20 +143,20 @@ class Transmitter(wiring.Component):
         with m.Elif(triggered and idle & rate.strobe):
             m.d.sync += self.tx.eq(~self.tx)
         with m.Elif(step):
-            with m.If(nxt < 16):
-                m.d.comb += line.eq(Const(START_WIRE, 16).bit_select(nxt[:4], 1))
-            with m.Elif(nxt < 116):
+            with m.If(nxt < START_BITS):
+                m.d.comb += line.eq(Const(START_WIRE, START_BITS).bit_select(nxt[:4], 1))
+            with m.Elif(nxt < START_BITS + BODY_BITS):
                 m.d.comb += body_bit.eq(1)
-                with m.If(self.latch | (within == 9)):
+                with m.If(latch | (within == 9)):
                     m.d.comb += line.eq(enc.code[9])
                     m.d.sync += [shift.eq(enc.code[:9]), rd.eq(enc.rd_out), within.eq(0)]
-                    with m.If(~self.latch):
+                    with m.If(~latch):
                         m.d.sync += group.eq(group + 1)
                 with m.Else():
                     m.d.comb += line.eq(shift[8])
                     m.d.sync += [shift.eq(shift << 1), within.eq(within + 1)]
             with m.Elif(nxt < PACKET_BITS):
-                m.d.comb += line.eq(ham.bit_select((nxt - 116)[:3], 1))
+                m.d.comb += line.eq(ham.bit_select((nxt - START_BITS - BODY_BITS)[:3], 1))
             with m.If(nxt == PACKET_BITS):
                 if triggered:
                     m.d.sync += [idle.eq(1), self.tx.eq(~self.tx)]
@@ -163,8 +164,8 @@ class Transmitter(wiring.Component):
                     m.d.sync += [index.eq(0), self.tx.eq(START >> 15 & 1)]
             with m.Else():
                 m.d.sync += [index.eq(nxt), self.tx.eq(line)]
-            with m.If(self.latch):
-                m.d.sync += [latched.eq(self.payload), group.eq(0), ham_index.eq(3),
+            with m.If(latch):
+                m.d.sync += [latched.eq(payload), group.eq(0), ham_index.eq(3),
                              ham.eq(Mux(line, 3, 0))]
             with m.Elif(body_bit):
                 m.d.sync += [ham_index.eq(after), ham.eq(ham ^ Mux(line, after, 0))]

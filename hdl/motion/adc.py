@@ -5,7 +5,7 @@ from amaranth.lib import stream, wiring
 from amaranth.lib.cdc import FFSynchronizer
 from amaranth.lib.wiring import In, Out
 
-from .params import check_int
+from contract.checks import check_choice, check_int
 
 #: Resolution of the parts of the family, bits; every frame is 16 SCLK cycles.
 PARTS = {12: "AD7476A", 10: "AD7477A", 8: "AD7478A"}
@@ -26,9 +26,9 @@ class AD7476AInterface(wiring.Component):
     delay it compensates.
 
     A frame whose leading (or trailing) zeros are not zero is a frame error:
-    it is counted in ``frame_errors`` and its code is not streamed. A code that
-    finds the previous one still unconsumed replaces it and counts in
-    ``overruns``.
+    it is counted in ``frame_errors`` and its code is not streamed. A
+    conversion cannot wait, so the stream is ``always_ready``: each code is
+    one ``sample.valid`` cycle, and ``sample.payload`` holds it until the next.
 
     Timing: ``SCLK`` is ``f_clk / (2 sclk_half_period)``, idling high (keep it
     at most 20 MHz); ``CS`` falls one half period before the first falling
@@ -51,19 +51,16 @@ class AD7476AInterface(wiring.Component):
         To the ADC.
     sdata : In(1)
         From the ADC, asynchronous.
-    sample : Out(stream.Signature(unsigned(adc_bits)))
+    sample : Out(stream.Signature(unsigned(adc_bits), always_ready=True))
         Raw ADC codes (straight binary, LSB = VDD / 2**adc_bits).
     frame_errors : Out(16)
         Frames with a non-zero leading or trailing zero, saturating.
-    overruns : Out(16)
-        Codes that replaced an unconsumed one, saturating.
     """
 
     def __init__(self, *, sample_period, sclk_half_period=1, adc_bits=12, sync_stages=2):
-        self.sclk_half_period = check_int(sclk_half_period, "SCLK half period")
-        if not isinstance(adc_bits, int) or isinstance(adc_bits, bool) or adc_bits not in PARTS:
-            raise ValueError(f"ADC resolution must be 12, 10 or 8 bits, not {adc_bits!r}")
-        self.adc_bits = adc_bits
+        self.sclk_half_period = check_int(sclk_half_period, "SCLK half period", minimum=1)
+        check_int(adc_bits, "ADC resolution")
+        self.adc_bits = check_choice(adc_bits, "ADC resolution", tuple(PARTS))
         self.sync_stages = check_int(sync_stages, "Synchroniser stages", minimum=2)
         self.frame_cycles = sclk_half_period * 33 + 1
         self.sample_period = check_int(sample_period, "Sample period", minimum=self.frame_cycles + 2)
@@ -71,9 +68,8 @@ class AD7476AInterface(wiring.Component):
             "cs_n": Out(1, init=1),
             "sclk": Out(1, init=1),
             "sdata": In(1),
-            "sample": Out(stream.Signature(unsigned(adc_bits))),
+            "sample": Out(stream.Signature(unsigned(adc_bits), always_ready=True)),
             "frame_errors": Out(16),
-            "overruns": Out(16),
         })
 
     def elaborate(self, platform):
@@ -118,14 +114,11 @@ class AD7476AInterface(wiring.Component):
         zeros = 12 - self.adc_bits
         code = word[zeros:12]
         bad = (word[12:] != 0) | ((word[:zeros] != 0) if zeros else 0)
-        with m.If(self.sample.ready):
-            m.d.sync += self.sample.valid.eq(0)
+        m.d.sync += self.sample.valid.eq(0)
         with m.If(takes[-1] & lasts[-1]):
             with m.If(bad):
                 with m.If(self.frame_errors != 0xFFFF):
                     m.d.sync += self.frame_errors.eq(self.frame_errors + 1)
             with m.Else():
                 m.d.sync += [self.sample.payload.eq(code), self.sample.valid.eq(1)]
-                with m.If(self.sample.valid & ~self.sample.ready & (self.overruns != 0xFFFF)):
-                    m.d.sync += self.overruns.eq(self.overruns + 1)
         return m

@@ -5,19 +5,27 @@ from fractions import Fraction
 from numbers import Rational
 
 from amaranth import Module, Mux, Signal, signed, unsigned
-from amaranth.lib import wiring
+from amaranth.lib import data, stream, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from .params import check_int
+from contract.checks import check_int
 
 
 def check_counts_per_period(value):
     """``counts_per_period`` as a positive :class:`~fractions.Fraction`."""
-    if isinstance(value, bool) or not isinstance(value, Rational) or value <= 0:
+    if isinstance(value, bool) or not isinstance(value, Rational):
         raise TypeError(f"Counts per electrical period must be a positive integer or Fraction, "
                         f"not {value!r}")
+    if value <= 0:
+        raise ValueError(f"Counts per electrical period must be a positive integer or Fraction, "
+                         f"not {value!r}")
     return Fraction(value)
+
+
+def phase_layout(angle_bits):
+    """Payload of the commutator's output stream: the two phase setpoints and the angle."""
+    return data.StructLayout({"u": signed(16), "v": signed(16), "angle": unsigned(angle_bits)})
 
 
 def quarter_sine_table(table_bits):
@@ -70,11 +78,14 @@ class Commutator(wiring.Component):
     rounded half away from zero, signed, and saturated to 16 bits (the only
     overflow: ``A = -32768`` at ``sin = -1`` gives 32767, not -32768).
 
-    The core recomputes in a loop: sample ``count``, ``amplitude``, ``offset``;
-    compute; update ``u``, ``v`` with a one-cycle ``update`` strobe;
+    The core recomputes in a loop: sample ``position`` (``position.ready``
+    high in that cycle), ``amplitude``, ``offset``; compute; present ``u``,
+    ``v`` and ``angle`` on ``phases`` with a one-cycle ``phases.valid``;
     :attr:`cycles_per_update` cycles per loop, of which
     :attr:`latency_cycles` from the sampling edge to the new outputs.
-    ``enable`` low forces ``u`` and ``v`` to exactly zero from the next cycle.
+    ``enable`` low forces ``u`` and ``v`` to exactly zero from the next cycle
+    (``phases.payload`` holds the last update in between, so a consumer that
+    samples it whenever it likes sees the zeros at once).
 
     Parameters
     ----------
@@ -89,8 +100,9 @@ class Commutator(wiring.Component):
 
     Attributes
     ----------
-    count : In(counter_bits)
-        Encoder count, wrapping.
+    position : In(stream.Signature(unsigned(counter_bits), always_valid=True))
+        Encoder count, wrapping (a quadrature decoder's ``position``);
+        ``position.ready`` is high in the cycle it is sampled.
     amplitude : In(signed(16))
         Current amplitude ``A``, LSB of the setpoints.
     offset : In(angle_bits)
@@ -100,12 +112,11 @@ class Commutator(wiring.Component):
     rezero : In(1)
         Pulse when the counter was re-homed (its jump is not a wrap): clears
         the wrap correction at the next sample.
-    u, v : Out(signed(16))
-        Phase setpoints; the third phase is ``-(u + v)``.
-    angle : Out(angle_bits)
-        Electrical angle of ``u`` (with offset) of the last update.
-    update : Out(1)
-        High for the cycle in which ``u``, ``v`` and ``angle`` change.
+    phases : Out(stream.Signature(phase_layout(angle_bits), always_ready=True))
+        ``payload.u``, ``payload.v``: phase setpoints (the third phase is
+        ``-(u + v)``); ``payload.angle``: electrical angle of ``u`` (with
+        offset) of the last update; ``valid`` is high for the cycle in which
+        they change (a commutator cannot wait).
 
     Raises
     ------
@@ -115,9 +126,9 @@ class Commutator(wiring.Component):
 
     def __init__(self, counts_per_period, *, counter_bits=20, angle_bits=20, table_bits=8):
         cpp = check_counts_per_period(counts_per_period)
-        self.counter_bits = check_int(counter_bits, "Counter width")
-        self.angle_bits = check_int(angle_bits, "Angle width")
-        self.table_bits = check_int(table_bits, "Table address width")
+        self.counter_bits = check_int(counter_bits, "Counter width", minimum=1)
+        self.angle_bits = check_int(angle_bits, "Angle width", minimum=1)
+        self.table_bits = check_int(table_bits, "Table address width", minimum=1)
         if angle_bits - 2 <= table_bits:
             raise ValueError(f"Angle width must exceed the table address width by more than 2, "
                              f"not {angle_bits} with {table_bits}")
@@ -127,19 +138,18 @@ class Commutator(wiring.Component):
         for key, value in commutator_timing(cpp, counter_bits, angle_bits, table_bits).items():
             setattr(self, key, value)
         super().__init__({
-            "count": In(counter_bits),
+            "position": In(stream.Signature(unsigned(counter_bits), always_valid=True)),
             "amplitude": In(signed(16)),
             "offset": In(angle_bits),
             "enable": In(1),
             "rezero": In(1),
-            "u": Out(signed(16)),
-            "v": Out(signed(16)),
-            "angle": Out(angle_bits),
-            "update": Out(1),
+            "phases": Out(stream.Signature(phase_layout(angle_bits), always_ready=True)),
         })
 
     def elaborate(self, platform):
         m = Module()
+        count = self.position.payload
+        out = self.phases.payload
         N, F, cb = self.angle_bits, self.frac_bits, self.counter_bits
         P, p = self.modulus, self.p
         full = 1 << self.table_bits
@@ -182,7 +192,7 @@ class Commutator(wiring.Component):
         result = Signal(signed(16))
         step = Signal(range(max(N, F, 16, self.mod_steps) + 1))
 
-        top_prev, top_now = c_prev[cb - 2:], self.count[cb - 2:]
+        top_prev, top_now = c_prev[cb - 2:], count[cb - 2:]
         wraps_next = Signal.like(wraps)
         m.d.comb += wraps_next.eq(wraps)
         with m.If(rezero_pending):
@@ -194,12 +204,12 @@ class Commutator(wiring.Component):
             m.d.comb += wraps_next.eq(Mux(wraps >= self.wrap_step,
                                           wraps - self.wrap_step, wraps + (P - self.wrap_step)))
 
-        m.d.comb += self.update.eq(0)
         with m.FSM():
             with m.State("SAMPLE"):
+                m.d.comb += self.position.ready.eq(1)
                 m.d.sync += [
-                    c_prev.eq(self.count), wraps.eq(wraps_next), rezero_pending.eq(self.rezero),
-                    x.eq(self.count * (3 * self.q) + wraps_next),
+                    c_prev.eq(count), wraps.eq(wraps_next), rezero_pending.eq(self.rezero),
+                    x.eq(count * (3 * self.q) + wraps_next),
                     d.eq(P << (self.mod_steps - 1)), step.eq(self.mod_steps - 1),
                     amp.eq(self.amplitude), off.eq(self.offset),
                 ]
@@ -283,11 +293,11 @@ class Commutator(wiring.Component):
                     m.d.sync += [res_u.eq(result), theta_u.eq(theta), phase_v.eq(1)]
                     m.next = "FOLD"
                 with m.If(phase_v):
-                    m.d.sync += [self.v.eq(Mux(self.enable, result, 0)),
-                                 self.u.eq(Mux(self.enable, res_u, 0)),
-                                 self.angle.eq(theta_u)]
-                    m.d.comb += self.update.eq(1)
+                    m.d.sync += [out.v.eq(Mux(self.enable, result, 0)),
+                                 out.u.eq(Mux(self.enable, res_u, 0)),
+                                 out.angle.eq(theta_u)]
+                    m.d.comb += self.phases.valid.eq(1)
                     m.next = "SAMPLE"
         with m.If(~self.enable):
-            m.d.sync += [self.u.eq(0), self.v.eq(0)]
+            m.d.sync += [out.u.eq(0), out.v.eq(0)]
         return m

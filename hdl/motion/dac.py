@@ -1,10 +1,10 @@
 """Six phase setpoints to two AD5754R quad 16-bit bipolar DACs over SPI."""
 
 from amaranth import Cat, Const, Module, Mux, Signal, signed
-from amaranth.lib import data, wiring
+from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from .params import check_int
+from contract.checks import check_int
 
 #: AD5754R input shift register fields (datasheet Rev. E, "Input Shift Register"):
 #: DB23 R/W (0: write), DB22 zero, DB21..DB19 REG2..REG0, DB18..DB16 A2..A0, DB15..DB0 data.
@@ -34,8 +34,8 @@ class AD5754RInterface(wiring.Component):
     channels A..C = setpoints 3..5), so one 24-bit frame writes one channel of
     each. After reset the core writes the output range (+-10 V, all channels)
     and the power control register (all channels and the internal reference
-    up), then loops: latch all six setpoints, three data frames, one ``LDAC``
-    pulse (``update`` strobes with it). All six outputs therefore change
+    up), then loops: latch all six setpoints (``setpoint.ready`` high in that
+    cycle), three data frames, one ``LDAC`` pulse (``update`` strobes with it). All six outputs therefore change
     together and come from the same instant.
 
     Timing is in half periods of ``SCLK`` of ``sclk_half_period`` clock cycles:
@@ -51,15 +51,17 @@ class AD5754RInterface(wiring.Component):
 
     Attributes
     ----------
-    setpoint : In(ArrayLayout(signed(16), 6))
-        Motor ``m`` phase U is ``setpoint[2 m]``, phase V ``setpoint[2 m + 1]``.
+    setpoint : In(stream.Signature(ArrayLayout(signed(16), 6), always_valid=True))
+        Motor ``m`` phase U is ``setpoint.payload[2 m]``, phase V
+        ``setpoint.payload[2 m + 1]``; sampled whenever the core starts a
+        loop, with ``setpoint.ready`` high in that cycle.
     sclk, sync_n, ldac_n : Out(1)
         DAC pins (shared).
     sdin : Out(2)
         Data to DAC 0 and DAC 1.
     update : Out(1)
         High in the cycle in which ``LDAC`` falls.
-    ready : Out(1)
+    started : Out(1)
         High once the start-up frames are written.
     """
 
@@ -67,16 +69,16 @@ class AD5754RInterface(wiring.Component):
     LDAC_TICKS = 2                      # LDAC low, LDAC high
 
     def __init__(self, *, sclk_half_period=1):
-        self.sclk_half_period = check_int(sclk_half_period, "SCLK half period")
+        self.sclk_half_period = check_int(sclk_half_period, "SCLK half period", minimum=1)
         self.cycles_per_update = sclk_half_period * (3 * self.FRAME_TICKS + self.LDAC_TICKS)
         super().__init__({
-            "setpoint": In(data.ArrayLayout(signed(16), 6)),
+            "setpoint": In(stream.Signature(data.ArrayLayout(signed(16), 6), always_valid=True)),
             "sclk": Out(1, init=1),
             "sync_n": Out(1, init=1),
             "ldac_n": Out(1, init=1),
             "sdin": Out(2),
             "update": Out(1),
-            "ready": Out(1),
+            "started": Out(1),
         })
 
     def elaborate(self, platform):
@@ -108,8 +110,10 @@ class AD5754RInterface(wiring.Component):
                     m.next = "SETUP"
             with m.State("LATCH"):
                 with m.If(tick):
-                    m.d.sync += [latched.eq(self.setpoint), frame.eq(0)]
-                    m.d.sync += [words[c].eq(dac_word(self.setpoint[3 * c], 0)) for c in range(2)]
+                    m.d.comb += self.setpoint.ready.eq(1)
+                    m.d.sync += [latched.eq(self.setpoint.payload), frame.eq(0)]
+                    m.d.sync += [words[c].eq(dac_word(self.setpoint.payload[3 * c], 0))
+                                 for c in range(2)]
                     m.next = "SETUP"
             with m.State("NEXT"):
                 with m.If(tick):
@@ -145,9 +149,9 @@ class AD5754RInterface(wiring.Component):
                     m.next = "GAP"
             with m.State("GAP"):
                 with m.If(tick):
-                    with m.If(~self.ready):
+                    with m.If(~self.started):
                         with m.If(init):
-                            m.d.sync += self.ready.eq(1)
+                            m.d.sync += self.started.eq(1)
                             m.next = "LATCH"
                         with m.Else():
                             m.d.sync += init.eq(1)

@@ -1,11 +1,11 @@
 """Incremental encoder (quadrature) decoder with glitch filter and index homing."""
 
-from amaranth import Cat, Module, Signal
-from amaranth.lib import wiring
+from amaranth import Cat, Module, Signal, unsigned
+from amaranth.lib import stream, wiring
 from amaranth.lib.cdc import FFSynchronizer
 from amaranth.lib.wiring import In, Out
 
-from .params import check_int
+from contract.checks import check_int
 
 
 class QuadratureDecoder(wiring.Component):
@@ -29,7 +29,7 @@ class QuadratureDecoder(wiring.Component):
     After reset the decoder ignores the first ``sync_stages + filter_length + 1``
     cycles, so the encoder's state at power-up is position 0, not a move.
 
-    ``count`` changes ``sync_stages + filter_length`` clock edges after the
+    ``position`` changes ``sync_stages + filter_length`` clock edges after the
     first edge that samples a line's new level.
     The highest count rate decoded without error, for an ideal encoder sampled
     at ``f_clk``, is ``f_clk / max(1, filter_length / 2)`` counts/s (each line
@@ -55,8 +55,9 @@ class QuadratureDecoder(wiring.Component):
         Encoder lines, asynchronous to the clock.
     arm : In(1)
         One-cycle pulse: home on the next index edge.
-    count : Out(counter_bits)
-        Position, counts, modulo ``2**counter_bits``.
+    position : Out(stream.Signature(unsigned(counter_bits), always_valid=True))
+        Position, counts, modulo ``2**counter_bits``; always valid, so a
+        consumer (a commutator, the uplink) samples it whenever it likes.
     errors : Out(error_bits)
         Skipped-state transitions seen, saturating at ``2**error_bits - 1``.
     armed, homed : Out(1)
@@ -69,15 +70,15 @@ class QuadratureDecoder(wiring.Component):
     """
 
     def __init__(self, *, filter_length=4, counter_bits=20, error_bits=16, sync_stages=2):
-        self.filter_length = check_int(filter_length, "Filter length")
-        self.counter_bits = check_int(counter_bits, "Counter width")
-        self.error_bits = check_int(error_bits, "Error counter width")
+        self.filter_length = check_int(filter_length, "Filter length", minimum=1)
+        self.counter_bits = check_int(counter_bits, "Counter width", minimum=1)
+        self.error_bits = check_int(error_bits, "Error counter width", minimum=1)
         self.sync_stages = check_int(sync_stages, "Synchroniser stages", minimum=2)
         self.settle_cycles = self.sync_stages + self.filter_length + 1
         super().__init__({
             "a": In(1), "b": In(1), "index": In(1),
             "arm": In(1),
-            "count": Out(counter_bits),
+            "position": Out(stream.Signature(unsigned(counter_bits), always_valid=True)),
             "errors": Out(error_bits),
             "armed": Out(1),
             "homed": Out(1),
@@ -131,11 +132,11 @@ class QuadratureDecoder(wiring.Component):
 
         index_edge = fi & ~qi
         with m.If(self.armed & index_edge):
-            m.d.sync += [self.count.eq(0), self.armed.eq(0), self.homed.eq(1)]
+            m.d.sync += [self.position.payload.eq(0), self.armed.eq(0), self.homed.eq(1)]
         with m.Elif(step == 1):
-            m.d.sync += self.count.eq(self.count + 1)
+            m.d.sync += self.position.payload.eq(self.position.payload + 1)
         with m.Elif(step == 3):
-            m.d.sync += self.count.eq(self.count - 1)
+            m.d.sync += self.position.payload.eq(self.position.payload - 1)
 
         with m.If(self.arm):
             m.d.sync += [self.armed.eq(1), self.homed.eq(0)]

@@ -6,13 +6,17 @@ from numbers import Rational
 
 import numpy as np
 
-from .params import check_int
+from contract.checks import check_int
 
 
 def check_counts_per_period(value):
-    if isinstance(value, bool) or not isinstance(value, Rational) or value <= 0:
+    """``counts_per_period`` as a positive :class:`~fractions.Fraction`."""
+    if isinstance(value, bool) or not isinstance(value, Rational):
         raise TypeError(f"Counts per electrical period must be a positive integer or Fraction, "
                         f"not {value!r}")
+    if value <= 0:
+        raise ValueError(f"Counts per electrical period must be a positive integer or Fraction, "
+                         f"not {value!r}")
     return Fraction(value)
 
 
@@ -33,9 +37,9 @@ class CommutatorModel:
 
     def __init__(self, counts_per_period, *, counter_bits=20, angle_bits=20, table_bits=8):
         cpp = check_counts_per_period(counts_per_period)
-        self.counter_bits = check_int(counter_bits, "Counter width")
-        self.angle_bits = check_int(angle_bits, "Angle width")
-        self.table_bits = check_int(table_bits, "Table address width")
+        self.counter_bits = check_int(counter_bits, "Counter width", minimum=1)
+        self.angle_bits = check_int(angle_bits, "Angle width", minimum=1)
+        self.table_bits = check_int(table_bits, "Table address width", minimum=1)
         if angle_bits - 2 <= table_bits:
             raise ValueError(f"Angle width must exceed the table address width by more than 2, "
                              f"not {angle_bits} with {table_bits}")

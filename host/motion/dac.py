@@ -1,6 +1,6 @@
 """Model of :class:`hdl.motion.dac.AD5754RInterface`: the frames it sends, and their timing."""
 
-from .params import check_int
+from contract.checks import check_int
 
 REG_DAC, REG_RANGE, REG_POWER = 0, 1, 2
 ADDR_ALL = 4
@@ -25,7 +25,7 @@ class AD5754RInterfaceModel:
     LDAC_TICKS = 2
 
     def __init__(self, *, sclk_half_period=1):
-        self.sclk_half_period = check_int(sclk_half_period, "SCLK half period")
+        self.sclk_half_period = check_int(sclk_half_period, "SCLK half period", minimum=1)
         self.cycles_per_update = sclk_half_period * (3 * self.FRAME_TICKS + self.LDAC_TICKS)
 
     @staticmethod

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from .params import check_int
+from contract.checks import check_int
 
 
 class QuadratureDecoderModel:
@@ -21,9 +21,9 @@ class QuadratureDecoderModel:
     """
 
     def __init__(self, *, filter_length=4, counter_bits=20, error_bits=16, sync_stages=2):
-        self.filter_length = check_int(filter_length, "Filter length")
-        self.counter_bits = check_int(counter_bits, "Counter width")
-        self.error_bits = check_int(error_bits, "Error counter width")
+        self.filter_length = check_int(filter_length, "Filter length", minimum=1)
+        self.counter_bits = check_int(counter_bits, "Counter width", minimum=1)
+        self.error_bits = check_int(error_bits, "Error counter width", minimum=1)
         self.sync_stages = check_int(sync_stages, "Synchroniser stages", minimum=2)
         self.reset()
 

@@ -38,33 +38,31 @@ def sine_error():
 def max_count_rate(quick):
     """Sweep constant speed on the decoder's Verilog until a count is lost or an error flagged."""
     from hdl.motion.quadrature import QuadratureDecoder
-    from mlcms.hdltools import emit
-    from sim import runner
 
-    core = QuadratureDecoder(filter_length=FILTER_LENGTH)
-    build = runner.build("quadrature", {"quadrature.v": emit(core, "quadrature")}, "quadrature")
+    from ..toolchain import run_bench
+
     rates = np.linspace(0.30, 0.70, 21 if quick else 81)        # counts per clock cycle
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "sweep.json"
-        runner.run(build, "quadrature", "sim.motion.test_quadrature", testcase="count_rate_sweep",
-                   env={"FILTER_LENGTH": FILTER_LENGTH, "OUT": out, "PHASES": 2 if quick else 6,
-                        "RATES": ",".join(f"{r:.6f}" for r in rates)})
+        run_bench("quadrature", lambda: QuadratureDecoder(filter_length=FILTER_LENGTH),
+                  "sim.motion.quadrature_bench", testcase="count_rate_sweep",
+                  params={"filter_length": FILTER_LENGTH, "out": str(out), "phases": 2 if quick else 6,
+                          "rates": [round(float(r), 6) for r in rates]})
         return json.loads(out.read_text())["max_rate"] * CLK_HZ
 
 
 def lag(cpp, rate, updates):
     from hdl.motion.commutator import Commutator
-    from mlcms.hdltools import emit
-    from sim import runner
+
+    from ..toolchain import run_bench
 
     core = Commutator(cpp)
     timing = (core.cycles_per_update, core.latency_cycles)
-    build = runner.build("commutator", {"commutator.v": emit(core, "commutator")}, "commutator")
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "lag.json"
-        runner.run(build, "commutator", "sim.motion.test_commutator", testcase="angle_lag_at_speed",
-                   env={"CPP_NUM": cpp.numerator, "CPP_DEN": cpp.denominator, "RATE": rate,
-                        "OUT": out, "LAG_UPDATES": updates, "CYCLES_PER_UPDATE": timing[0]})
+        run_bench("commutator", core, "sim.motion.commutator_bench", testcase="angle_lag_at_speed",
+                  params={"cpp_num": cpp.numerator, "cpp_den": cpp.denominator, "rate": rate,
+                          "out": str(out), "lag_updates": updates, "cycles_per_update": timing[0]})
         return json.loads(out.read_text()), timing
 
 
@@ -72,13 +70,13 @@ def dac_cycles():
     """Clock cycles between LDAC pulses of the DAC interface's Verilog (two AD5754R models)."""
     from hdl.motion.dac import AD5754RInterface
     from host.motion.dac import AD5754RInterfaceModel
-    from mlcms.hdltools import emit
-    from sim import runner
 
-    build = runner.build("dac", {"dac.v": emit(AD5754RInterface(sclk_half_period=1), "dac")}, "dac")
+    from ..toolchain import run_bench
+
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "dac.json"
-        runner.run(build, "dac", "sim.motion.test_dac", env={"HALF": 1, "OUT": out})
+        run_bench("dac", AD5754RInterface(sclk_half_period=1), "sim.motion.dac_bench",
+                  params={"half": 1, "out": str(out)})
         seen = json.loads(out.read_text())["cycles_per_update"]
     expected = AD5754RInterfaceModel(sclk_half_period=1).cycles_per_update
     if seen != [expected]:
@@ -91,7 +89,8 @@ def resources():
     from hdl.motion.commutator import Commutator
     from hdl.motion.dac import AD5754RInterface
     from hdl.motion.quadrature import QuadratureDecoder
-    from mlcms.hdltools import emit, ice40_stat
+
+    from ..toolchain import emit, ice40_stat
 
     cores = {
         "quadrature": QuadratureDecoder(filter_length=FILTER_LENGTH),

@@ -1,49 +1,10 @@
-"""Driver and monitor helpers shared by the link benches.
+"""Monitor helpers shared by the link benches (clock and reset: :mod:`sim.harness`).
 
 Cycle numbering: cycle 0 is the first clock cycle out of reset; a register
 written at the end of cycle ``c`` shows its new value during cycle ``c + 1``.
 """
 
-import os
-
-from cocotb.clock import Clock
-from cocotb.triggers import ReadOnly, RisingEdge, Timer
-from cocotb.utils import get_sim_time
-
-PERIOD_NS = 10
-
-
-def env_int(name, default):
-    return int(os.environ.get(name, default))
-
-
-class Bench:
-    """Clock, reset and cycle arithmetic for one DUT."""
-
-    def __init__(self, dut, clk="clk", rst="rst"):
-        self.dut = dut
-        self.clk = getattr(dut, clk)
-        self.rst = getattr(dut, rst)
-        self.t0 = None
-
-    async def start(self):
-        Clock(self.clk, PERIOD_NS, unit="ns").start()
-        self.rst.value = 1
-        for _ in range(3):
-            await RisingEdge(self.clk)
-        await Timer(1, unit="ns")
-        self.rst.value = 0
-        self.t0 = get_sim_time("ns") - 1  # the edge that begins cycle 0
-
-    def now_cycle(self):
-        """Cycle in progress (the cycle that began at the last rising edge)."""
-        return int((get_sim_time("ns") - self.t0) // PERIOD_NS)
-
-    async def at_cycle(self, c, offset_ns=2):
-        """Wait until ``offset_ns`` into cycle ``c``."""
-        t = self.t0 + c * PERIOD_NS + offset_ns - get_sim_time("ns")
-        if t > 0:
-            await Timer(t, unit="ns")
+from cocotb.triggers import ReadOnly, RisingEdge
 
 
 async def record_edges(bench, signal, out):

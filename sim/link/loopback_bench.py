@@ -5,35 +5,34 @@ receiver's; the channel (a cocotb coroutine) delays every level change of
 ``tx`` by a fixed ``DELAY`` plus uniform jitter of up to ``JITTER`` receiver
 samples, and inverts whole bits at the given ``BER`` (bit windows from the
 transmitter model's timing). Latency is measured from the transmitter's
-``latch`` to the receiver's ``packet.valid``, less the channel's delay, in
-receiver clock cycles. Results go to the JSON file named by ``RESULT``.
-Environment: TX_CLK_HZ, RX_CLK_HZ, BIT_RATE, OFFSET, JITTER, BER, PACKETS,
-SEED, RESULT.
+latch (``data.ready``) to the receiver's ``packet.valid``, less the
+channel's delay, in receiver clock cycles. Results go to the JSON file named
+by ``result``. Parameters (:func:`sim.harness.params`): tx_clk_hz,
+rx_clk_hz, bit_rate, offset, jitter, ber, packets, seed, result.
 """
 
 import collections
 import json
-import os
 import random
 
 import cocotb
-from cocotb.clock import Clock
 from cocotb.triggers import ReadOnly, RisingEdge, Timer
 from cocotb.utils import get_sim_time
 
 from host.link.timing import nth_strobe
+from sim.harness import Bench, params
 
-from .common import env_int
+P = params()
 
-TX_CLK_HZ = env_int("TX_CLK_HZ", 24_756_000)
-RX_CLK_HZ = env_int("RX_CLK_HZ", 24_756_000)
-BIT_RATE = env_int("BIT_RATE", 1_280_000)
-OFFSET = float(os.environ.get("OFFSET", "0"))
-JITTER = float(os.environ.get("JITTER", "0"))
-BER = float(os.environ.get("BER", "0"))
-PACKETS = env_int("PACKETS", 40)
-SEED = env_int("SEED", 1)
-RESULT = os.environ.get("RESULT")
+TX_CLK_HZ = P.get("tx_clk_hz", 24_756_000)
+RX_CLK_HZ = P.get("rx_clk_hz", 24_756_000)
+BIT_RATE = P.get("bit_rate", 1_280_000)
+OFFSET = float(P.get("offset", 0))
+JITTER = float(P.get("jitter", 0))
+BER = float(P.get("ber", 0))
+PACKETS = P.get("packets", 40)
+SEED = P.get("seed", 1)
+RESULT = P.get("result")
 
 RX_PERIOD_PS = round(1e12 / RX_CLK_HZ)
 TX_PERIOD_PS = round(RX_PERIOD_PS * RX_CLK_HZ / TX_CLK_HZ / (1 + OFFSET))
@@ -41,25 +40,15 @@ SAMPLE_PS = 1e12 / (16 * BIT_RATE)
 DELAY_PS = round(2 * 16 * SAMPLE_PS)
 
 
-async def reset(clk, rst, period_ps):
-    Clock(clk, period_ps, unit="ps").start()
-    rst.value = 1
-    for _ in range(3):
-        await RisingEdge(clk)
-    await Timer(1, unit="ps")
-    rst.value = 0
-    return get_sim_time("ps") - 1  # the edge that begins cycle 0
-
-
 @cocotb.test()
 async def test_loopback(dut):
     rng = random.Random(SEED)
     payloads = [rng.getrandbits(64) for _ in range(PACKETS)]
-    dut.payload.value = payloads[0]
+    dut.data__payload.value = payloads[0]
     dut.trigger.value = 0
     dut.rx.value = 0
-    tx_reset = cocotb.start_soon(reset(dut.tx_clk, dut.tx_rst, TX_PERIOD_PS))
-    await reset(dut.clk, dut.rst, RX_PERIOD_PS)
+    tx_reset = cocotb.start_soon(Bench(dut, clk="tx_clk", rst="tx_rst", period_ps=TX_PERIOD_PS).start())
+    await Bench(dut, period_ps=RX_PERIOD_PS).start()
     tx_t0 = await tx_reset
 
     n_bits = 123 * PACKETS
@@ -110,22 +99,22 @@ async def test_loopback(dut):
     async def watch_latch():
         i = 0
         while True:
-            await RisingEdge(dut.latch)
+            await RisingEdge(dut.data__ready)
             await ReadOnly()
-            if not int(dut.latch.value):  # a combinational glitch, not a latch
+            if not int(dut.data__ready.value):  # a combinational glitch, not a latch
                 continue
             latches.append(get_sim_time("ps"))
             i += 1
             await RisingEdge(dut.tx_clk)
             if i < PACKETS:
-                dut.payload.value = payloads[i]
+                dut.data__payload.value = payloads[i]
 
     async def watch_packets():
         while True:
             await RisingEdge(dut.packet__valid)
             await ReadOnly()
-            received.append((get_sim_time("ps"), int(dut.packet__payload.value),
-                             int(dut.packet__corrected.value)))
+            packet = int(dut.packet__payload.value)   # data: bits 0..63, corrected: bit 64
+            received.append((get_sim_time("ps"), packet & ((1 << 64) - 1), packet >> 64))
 
     for c in (watch_tx(), flips(), drive_rx(), watch_latch(), watch_packets()):
         cocotb.start_soon(c)

@@ -3,11 +3,10 @@
 Each test builds a line with the host channel model, drives it into the
 generated Verilog, and compares the recovered bit stream, the presented
 packets and the counters with the model, bit for bit and cycle for cycle.
-Environment: CLK_HZ, BIT_RATE, START_TOLERANCE, SEED, PACKETS, OFFSET,
-JITTER.
+Parameters (:func:`sim.harness.params`): clk_hz, bit_rate, start_tolerance,
+seed, packets, offset, jitter, worst_case, counter_width, long_runs.
 """
 
-import os
 import random
 
 import cocotb
@@ -16,21 +15,23 @@ import numpy as np
 from host.link import channel
 from host.link.receiver import COUNTERS, Receiver
 
-from .common import Bench, env_int
+from sim.harness import Bench, params
 
-CLK_HZ = env_int("CLK_HZ", 20_480_000)
-BIT_RATE = env_int("BIT_RATE", 1_280_000)
-TOL = env_int("START_TOLERANCE", 0)
-SEED = env_int("SEED", 1)
-PACKETS = env_int("PACKETS", 24)
-OFFSET = float(os.environ.get("OFFSET", "0"))
-JITTER = float(os.environ.get("JITTER", "0"))
-WORST_CASE = env_int("WORST_CASE", 0)  # jitter pattern, see channel.line_from_bits
-COUNTER_WIDTH = env_int("COUNTER_WIDTH", 32)
+P = params()
+
+CLK_HZ = P.get("clk_hz", 20_480_000)
+BIT_RATE = P.get("bit_rate", 1_280_000)
+TOL = P.get("start_tolerance", 0)
+SEED = P.get("seed", 1)
+PACKETS = P.get("packets", 24)
+OFFSET = float(P.get("offset", 0))
+JITTER = float(P.get("jitter", 0))
+WORST_CASE = P.get("worst_case", 0)  # jitter pattern, see channel.line_from_bits
+COUNTER_WIDTH = P.get("counter_width", 32)
 CORNERS = [0, (1 << 64) - 1, 0xAAAAAAAAAAAAAAAA, 0x5555555555555555]
 # Payloads whose packets hold the longest runs the format allows around
 # CHECK (found by host.link.channel.long_run_payloads; 11 equal bits).
-LONG_RUNS = [int(x, 16) for x in os.environ.get("LONG_RUNS", "").split(",") if x]
+LONG_RUNS = [int(x, 16) for x in P.get("long_runs", [])]
 
 
 def cycles_per_sample():
@@ -63,14 +64,14 @@ async def drive_and_watch(dut, line):
         while True:
             await cocotb.triggers.RisingEdge(dut.bit__valid)
             await cocotb.triggers.ReadOnly()  # every register of this edge has settled
-            bits.append((b.now_cycle(), int(dut.bit__data.value)))
+            bits.append((b.now_cycle(), int(dut.bit__payload.value)))
 
     async def watch_packets():
         while True:
             await cocotb.triggers.RisingEdge(dut.packet__valid)
             await cocotb.triggers.ReadOnly()
-            packets.append((b.now_cycle(), int(dut.packet__payload.value),
-                            int(dut.packet__corrected.value)))
+            packet = int(dut.packet__payload.value)   # data: bits 0..63, corrected: bit 64
+            packets.append((b.now_cycle(), packet & ((1 << 64) - 1), packet >> 64))
 
     cocotb.start_soon(watch_bits())
     cocotb.start_soon(watch_packets())

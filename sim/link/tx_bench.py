@@ -1,7 +1,6 @@
 """Transmitter against the cycle-level model (``host/link/transmitter.py``).
 
-Parameters come from the environment: CLK_HZ, BIT_RATE, MODE (free or
-triggered), PACKETS, SEED.
+Parameters (:func:`sim.harness.params`): clk_hz, bit_rate, packets, seed.
 """
 
 import random
@@ -11,12 +10,16 @@ import numpy as np
 
 from host.link import transmitter as model
 
-from .common import Bench, env_int, line_edges, record_edges, record_rising
+from sim.harness import Bench, params
 
-CLK_HZ = env_int("CLK_HZ", 24_756_000)
-BIT_RATE = env_int("BIT_RATE", 1_280_000)
-PACKETS = env_int("PACKETS", 12)
-SEED = env_int("SEED", 1)
+from .common import line_edges, record_edges, record_rising
+
+P = params()
+
+CLK_HZ = P.get("clk_hz", 24_756_000)
+BIT_RATE = P.get("bit_rate", 1_280_000)
+PACKETS = P.get("packets", 12)
+SEED = P.get("seed", 1)
 
 CORNERS = [0, (1 << 64) - 1, 0xAAAAAAAAAAAAAAAA, 0x5555555555555555, 0x0123456789ABCDEF]
 
@@ -39,19 +42,19 @@ async def test_free_running_line_matches_model(dut):
     rng = random.Random(SEED)
     payloads = payload_list(PACKETS, rng)
     b = Bench(dut)
-    dut.payload.value = payloads[0]
+    dut.data__payload.value = payloads[0]
     dut.trigger.value = 0
     await b.start()
     edges, latches = [], []
     cocotb.start_soon(record_edges(b, dut.tx, edges))
-    cocotb.start_soon(record_rising(b, dut.latch, latches))
+    cocotb.start_soon(record_rising(b, dut.data__ready, latches))
     n_cycles = int(model.nth_strobe(CLK_HZ, BIT_RATE, PACKETS * 123 - 1)) + 1
     for i in range(1, PACKETS):
         while len(latches) < i:
             await b.at_cycle(b.now_cycle() + 1)
         # payload i is presented in the cycle after latch i - 1
         await b.at_cycle(latches[-1] + 1)
-        dut.payload.value = payloads[i]
+        dut.data__payload.value = payloads[i]
     await b.at_cycle(n_cycles, 0)
     trace = model.free_running(CLK_HZ, BIT_RATE, payloads, n_cycles)
     assert latches == list(trace.latch_cycles), f"latch cycles {latches} != model {list(trace.latch_cycles)}"
@@ -62,7 +65,7 @@ async def test_free_running_line_matches_model(dut):
 async def test_triggered_line_matches_model(dut):
     rng = random.Random(SEED + 1)
     b = Bench(dut)
-    dut.payload.value = 0
+    dut.data__payload.value = 0
     dut.trigger.value = 0
     await b.start()
     edges = []
@@ -88,7 +91,7 @@ async def test_triggered_line_matches_model(dut):
     for cy, kind in events:
         await b.at_cycle(cy)
         if kind == "p":
-            dut.payload.value = values[cy]
+            dut.data__payload.value = values[cy]
         else:
             dut.trigger.value = 1
             await b.at_cycle(cy + 1)

@@ -1,16 +1,30 @@
-"""Build-and-run helpers for the link benches."""
+"""Run the link benches: each core built once per parameter set, through
+:func:`mlcms.toolchain.run_bench`."""
 
+from firmware.link_loopback import LinkLoopback
+from hdl.link.params import THESIS_CLK_HZ
 from hdl.link.receiver import Receiver
 from hdl.link.transmitter import Transmitter
-from mlcms.hdltools import emit
-from sim import runner
+from mlcms.toolchain import run_bench
 
 
-def build_tx(clk_hz, bit_rate, mode):
-    v = emit(Transmitter(clk_hz=clk_hz, bit_rate=bit_rate, mode=mode), "link_tx")
-    return runner.build(f"link_tx_{mode}_{bit_rate}", {"link_tx.v": v}, "link_tx")
+def run_tx(testcase, *, clk_hz, bit_rate, mode, **params):
+    return run_bench("link_tx", lambda: Transmitter(clk_hz=clk_hz, bit_rate=bit_rate, mode=mode),
+                     "sim.link.tx_bench", testcase=testcase, key=(clk_hz, bit_rate, mode),
+                     params={"clk_hz": clk_hz, "bit_rate": bit_rate, **params})
 
 
-def build_rx(clk_hz, bit_rate, start_tolerance=0):
-    v = emit(Receiver(clk_hz=clk_hz, bit_rate=bit_rate, start_tolerance=start_tolerance), "link_rx")
-    return runner.build(f"link_rx_{bit_rate}_{start_tolerance}", {"link_rx.v": v}, "link_rx")
+def run_rx(testcase, *, clk_hz, bit_rate, start_tolerance=0, **params):
+    return run_bench("link_rx", lambda: Receiver(clk_hz=clk_hz, bit_rate=bit_rate,
+                                                 start_tolerance=start_tolerance),
+                     "sim.link.rx_bench", testcase=testcase, key=(clk_hz, bit_rate, start_tolerance),
+                     params={"clk_hz": clk_hz, "bit_rate": bit_rate,
+                             "start_tolerance": start_tolerance, **params})
+
+
+def run_loopback(*, bit_rate, clk_hz=THESIS_CLK_HZ, start_tolerance=1, waves=None, **params):
+    return run_bench("link_loopback",
+                     lambda: LinkLoopback(tx_clk_hz=clk_hz, rx_clk_hz=clk_hz, bit_rate=bit_rate,
+                                          start_tolerance=start_tolerance),
+                     "sim.link.loopback_bench", key=(clk_hz, bit_rate, start_tolerance), waves=waves,
+                     params={"tx_clk_hz": clk_hz, "rx_clk_hz": clk_hz, "bit_rate": bit_rate, **params})

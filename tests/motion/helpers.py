@@ -1,35 +1,28 @@
-"""Build each motion core's Verilog once per parameter set and run a cocotb module."""
+"""Run the motion benches: each core built once per parameter set, through
+:func:`mlcms.toolchain.run_bench`."""
 
-import functools
-
-from mlcms.hdltools import emit
-from sim import runner
+from mlcms.toolchain import run_bench
 
 
-@functools.cache
-def built(kind, **params):
-    """Build directory of core ``kind`` with ``params`` (cached per process; runner caches by content)."""
-    core, top = make(kind, **params)
-    verilog = emit(core, top)
-    return runner.build(top, {f"{top}.v": verilog}, top), top
-
-
-def make(kind, **params):
+def make(kind, **core):
+    """The motion core ``kind`` with parameters ``core``, and its top-level name."""
     if kind == "quadrature":
         from hdl.motion.quadrature import QuadratureDecoder
-        return QuadratureDecoder(**params), "quadrature"
+        return QuadratureDecoder(**core), "quadrature"
     if kind == "commutator":
         from hdl.motion.commutator import Commutator
-        return Commutator(**params), "commutator"
+        return Commutator(**core), "commutator"
     if kind == "dac":
         from hdl.motion.dac import AD5754RInterface
-        return AD5754RInterface(**params), "dac"
+        return AD5754RInterface(**core), "dac"
     if kind == "adc":
         from hdl.motion.adc import AD7476AInterface
-        return AD7476AInterface(**params), "adc"
-    raise ValueError(kind)
+        return AD7476AInterface(**core), "adc"
+    raise ValueError(f"no motion core {kind!r}")
 
 
-def run(kind, module, params=None, env=None, testcase=None):
-    build_dir, top = built(kind, **(params or {}))
-    return runner.run(build_dir, top, f"sim.motion.{module}", testcase=testcase, env=env or {})
+def run(kind, core, testcase=None, **params):
+    """Run ``sim/motion/<kind>_bench.py`` (one ``testcase`` or all) on core
+    ``kind`` built with parameters ``core``; ``params`` reach the bench."""
+    return run_bench(kind, lambda: make(kind, **core)[0], f"sim.motion.{kind}_bench",
+                     testcase=testcase, params=params, key=tuple(sorted(core.items())))

@@ -17,7 +17,8 @@ LINEAR = 30000                   # 1 um counts, 30 mm electrical period (assumed
 
 @pytest.mark.parametrize("cls", [Commutator, CommutatorModel])
 @pytest.mark.parametrize("args, kwargs, exc, message", [
-    ((0,), {}, TypeError, "Counts per electrical period must be a positive integer or Fraction, not 0"),
+    ((0,), {}, ValueError, "Counts per electrical period must be a positive integer or Fraction, not 0"),
+    ((True,), {}, TypeError, "Counts per electrical period must be a positive integer or Fraction, not True"),
     ((1.5,), {}, TypeError, "Counts per electrical period must be a positive integer or Fraction, not 1.5"),
     ((100,), {"angle_bits": 10}, ValueError,
      "Angle width must exceed the table address width by more than 2, not 10 with 8"),
@@ -69,9 +70,8 @@ def cycles(cpp):
 @pytest.mark.parametrize("cpp", [ROTARY], ids=["rotary"])
 def test_gateware_matches_model_and_float_math(sim_name, cpp):
     cpp = Fraction(cpp)
-    run("commutator", "test_commutator", {"counts_per_period": cpp},
-        env={"CPP_NUM": cpp.numerator, "CPP_DEN": cpp.denominator, "SEED": 3, "UPDATES": 250,
-             "CYCLES_PER_UPDATE": cycles(cpp)})
+    run("commutator", {"counts_per_period": cpp}, cpp_num=cpp.numerator, cpp_den=cpp.denominator,
+        seed=3, updates=250, cycles_per_update=cycles(cpp))
 
 
 def test_commutation_rate_is_at_least_100_khz_at_the_thesis_clock():
@@ -85,9 +85,9 @@ def test_angle_lag_at_speed_is_the_latency(sim_name, tmp_path):
     core = commutator_timing(cpp)
     rate = 0.4
     out = tmp_path / "lag.json"
-    run("commutator", "test_commutator", {"counts_per_period": cpp}, testcase="angle_lag_at_speed",
-        env={"CPP_NUM": cpp.numerator, "CPP_DEN": cpp.denominator, "RATE": rate, "OUT": out,
-             "CYCLES_PER_UPDATE": core['cycles_per_update']})
+    run("commutator", {"counts_per_period": cpp}, testcase="angle_lag_at_speed",
+        cpp_num=cpp.numerator, cpp_den=cpp.denominator, rate=rate, out=str(out),
+        cycles_per_update=core['cycles_per_update'])
     lag = json.loads(out.read_text())
     deg_per_cycle = rate / float(cpp) * 360
     assert lag["lag_deg_max"] <= (core['latency_cycles'] + core['cycles_per_update'] + 2) * deg_per_cycle

@@ -25,4 +25,4 @@ def test_update_rate_is_at_least_20_khz_for_all_six_at_the_thesis_clock():
 
 @pytest.mark.parametrize("half", [1, 2])
 def test_frames_decoded_as_the_datasheet_says_carry_the_setpoints(sim_name, half):
-    run("dac", "test_dac", {"sclk_half_period": half}, env={"HALF": half})
+    run("dac", {"sclk_half_period": half}, half=half)

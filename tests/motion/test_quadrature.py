@@ -18,7 +18,7 @@ from .helpers import run
     ({"filter_length": 2.0}, TypeError, "Filter length must be a positive integer, not 2.0"),
     ({"counter_bits": True}, TypeError, "Counter width must be a positive integer, not True"),
     ({"error_bits": -1}, ValueError, "Error counter width must be a positive integer, not -1"),
-    ({"sync_stages": 1}, ValueError, "Synchroniser stages must be an integer of at least 2, not 1"),
+    ({"sync_stages": 1}, ValueError, "Synchroniser stages must be an integer >= 2, not 1"),
 ])
 def test_bad_parameters_are_rejected_with_exact_messages(cls, kwargs, exc, message):
     with pytest.raises(exc) as info:
@@ -48,5 +48,5 @@ def test_decoder_matches_model_and_motion(sim_name, length, scenario):
     cycle by cycle against the model; final count, errors and homed against
     the motion itself; counting exact at the documented maximum count rate
     and lost above the ideal limit."""
-    run("quadrature", "test_quadrature", {"filter_length": length}, testcase="encoder_bench",
-        env={"FILTER_LENGTH": length, "SCENARIO": scenario, "SEED": 7, "CYCLES": 12000})
+    run("quadrature", {"filter_length": length}, testcase="encoder_bench",
+        filter_length=length, scenario=scenario, seed=7, cycles=12000)

@@ -1,63 +1,64 @@
 """cocotb bench: the commutator's Verilog against the model and against float math.
 
-Environment: ``CPP_NUM``/``CPP_DEN`` (counts per electrical period), ``SEED``,
-``UPDATES``; ``RATE`` (counts per clock cycle) and ``OUT`` (JSON path) for the
-angle-lag measurement.
+Parameters (:func:`sim.harness.params`): ``cpp_num``/``cpp_den`` (counts per
+electrical period), ``seed``, ``updates``, ``cycles_per_update``; ``rate``
+(counts per clock cycle), ``lag_updates`` and ``out`` (JSON path) for the
+angle-lag measurement. Inputs are driven at the falling edge.
 """
 
 import json
-import os
 from fractions import Fraction
 
 import numpy as np
 
 import cocotb
-from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, FallingEdge, RisingEdge
 
 from host.motion.commutator import CommutatorModel
+from sim.harness import Bench, params
+
+P = params()
 
 N_BITS = 20
 WRAP = 1 << 20
 
 
 def model():
-    return CommutatorModel(Fraction(int(os.environ["CPP_NUM"]), int(os.environ.get("CPP_DEN", "1"))))
+    return CommutatorModel(Fraction(P["cpp_num"], P.get("cpp_den", 1)))
 
 
 async def start(dut, count=0, amplitude=0, offset=0, enable=1):
     set_inputs(dut, count, amplitude, offset, enable)
     dut.rezero.value = 0
-    Clock(dut.clk, 10, unit="ns").start()
-    dut.rst.value = 1
-    await ClockCycles(dut.clk, 3)
+    await Bench(dut).start()
     await FallingEdge(dut.clk)
-    dut.rst.value = 0
 
 
 def set_inputs(dut, count, amplitude, offset, enable=1):
-    dut.count.value = count % WRAP
+    dut.position__payload.value = count % WRAP
     dut.amplitude.value = amplitude
     dut.offset.value = offset
     dut.enable.value = enable
 
 
 def outputs(dut):
-    return int(dut.angle.value), dut.u.value.to_signed(), dut.v.value.to_signed()
+    raw = int(dut.phases__payload.value)      # u: bits 0..15, v: 16..31, angle: 32..
+    signed16 = lambda x: x - (1 << 16) if x >> 15 else x  # noqa: E731
+    return raw >> 32, signed16(raw & 0xFFFF), signed16((raw >> 16) & 0xFFFF)
 
 
 async def next_update(dut):
     """Wait for the update strobe; return at the falling edge inside that cycle."""
-    await RisingEdge(dut.update)
+    await RisingEdge(dut.phases__valid)
     await FallingEdge(dut.clk)
 
 
 @cocotb.test()
 async def matches_model_and_float_math(dut):
     """Random walk across the 2**20 wrap, all amplitudes, offsets, enable; plus corner angles."""
-    rng = np.random.default_rng(int(os.environ.get("SEED", "1")))
+    rng = np.random.default_rng(P.get("seed", 1))
     ref = model()
-    n_updates = int(os.environ.get("UPDATES", "300"))
+    n_updates = P.get("updates", 300)
     # inputs: (unwrapped n, A, offset, enable)
     n = -3000          # the core starts at count 0: this is 3000 counts below it
     seq = []
@@ -98,7 +99,7 @@ async def matches_model_and_float_math(dut):
         if k < len(seq):
             expected = ref.update(seq[k][0] % WRAP, *seq[k][1:])
     assert worst <= 2.0, f"error against float math {worst:.3f} LSB"
-    assert set(got_interval) == {int(os.environ["CYCLES_PER_UPDATE"])}, set(got_interval)
+    assert set(got_interval) == {P["cycles_per_update"]}, set(got_interval)
     dut._log.info("max error against float %.3f LSB over %d updates", worst, len(seq))
 
 
@@ -148,21 +149,21 @@ async def rezero_clears_the_wrap_correction(dut):
 @cocotb.test()
 async def angle_lag_at_speed(dut):
     """Count ramp at ``RATE`` counts/cycle: lag of the displayed angle behind the motion."""
-    rate = float(os.environ.get("RATE", "0.25"))
+    rate = float(P.get("rate", 0.25))
     ref = model()
     cpp = float(ref.counts_per_period)
     await start(dut, 0, 20000, 0, 1)
     fresh, stale, intervals = [], [], []
     k, last_update = 0, 0
     updates = 0
-    while updates < int(os.environ.get("LAG_UPDATES", "40")):
+    while updates < P.get("lag_updates", 40):
         await FallingEdge(dut.clk)
         k += 1
         n = int(np.floor(rate * k))
         true_turns = rate * (k - 0.5) / cpp        # mid-cycle: the count at this falling edge
-        angle = int(dut.angle.value) / (1 << N_BITS)
+        angle = outputs(dut)[0] / (1 << N_BITS)
         lag = ((true_turns - angle) % 1.0) * 360.0
-        if int(dut.update.value):
+        if int(dut.phases__valid.value):
             if updates > 1:
                 stale.append(lag)
                 intervals.append(k - last_update)
@@ -170,10 +171,10 @@ async def angle_lag_at_speed(dut):
             updates += 1
         elif updates > 1 and stale and len(fresh) < len(stale):
             fresh.append(lag)
-        dut.count.value = n % WRAP
+        dut.position__payload.value = n % WRAP
     result = {"lag_deg_max": max(stale), "lag_deg_min": min(fresh),
               "rate_counts_per_cycle": rate, "cycles_per_update_measured": sorted(set(intervals))}
     dut._log.info("lag %s", result)
-    if os.environ.get("OUT"):
-        with open(os.environ["OUT"], "w") as f:
+    if P.get("out"):
+        with open(P["out"], "w") as f:
             json.dump(result, f)

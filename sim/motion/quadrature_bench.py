@@ -1,33 +1,35 @@
 """cocotb bench: the quadrature decoder's Verilog against the model and the motion.
 
-Parameters through the environment: ``FILTER_LENGTH``, ``SCENARIO`` (see
-:func:`sim.motion.encoder.scenario`), ``SEED``, ``CYCLES``.
+Parameters (:func:`sim.harness.params`): ``filter_length``, ``scenario``
+(see :func:`sim.motion.encoder.scenario`), ``seed``, ``cycles``; ``rates``,
+``phases`` and ``out`` for the count-rate sweep. Inputs are driven at the
+falling edge, half a cycle before the rising edge that samples them.
 """
 
-import os
-
 import cocotb
-from cocotb.clock import Clock
-from cocotb.triggers import ClockCycles, FallingEdge
+from cocotb.triggers import FallingEdge
 
 from host.motion.quadrature import QuadratureDecoderModel
+from sim.harness import Bench, params
 from sim.motion.encoder import scenario
+
+P = params()
 
 MASK = (1 << 20) - 1
 
 
 async def reset(dut):
+    """Start the bench; return at the falling edge of cycle 0."""
     for name in ("a", "b", "index", "arm"):
         getattr(dut, name).value = 0
-    Clock(dut.clk, 10, unit="ns").start()
-    dut.rst.value = 1
-    await ClockCycles(dut.clk, 3)
+    bench = Bench(dut)
+    await bench.start()
     await FallingEdge(dut.clk)
-    dut.rst.value = 0
+    return bench
 
 
 def outputs(dut):
-    return (int(dut.count.value), int(dut.errors.value), int(dut.armed.value), int(dut.homed.value))
+    return (int(dut.position__payload.value), int(dut.errors.value), int(dut.armed.value), int(dut.homed.value))
 
 
 async def drive_and_compare(dut, stim, model):
@@ -52,10 +54,9 @@ async def drive_and_compare(dut, stim, model):
 
 @cocotb.test()
 async def encoder_bench(dut):
-    length = int(os.environ["FILTER_LENGTH"])
-    name = os.environ["SCENARIO"]
-    stim = scenario(name, length, n=int(os.environ.get("CYCLES", "12000")),
-                    seed=int(os.environ.get("SEED", "1")))
+    length = P["filter_length"]
+    name = P["scenario"]
+    stim = scenario(name, length, n=P.get("cycles", 12000), seed=P.get("seed", 1))
     await reset(dut)
     count, errors, armed, homed = await drive_and_compare(
         dut, stim, QuadratureDecoderModel(filter_length=length))
@@ -86,11 +87,11 @@ async def count_rate_sweep(dut):
 
     from sim.motion.encoder import lines, state_position
 
-    length = int(os.environ["FILTER_LENGTH"])
-    rates = [float(r) for r in os.environ["RATES"].split(",")]
-    phases = int(os.environ.get("PHASES", "3"))
+    length = P["filter_length"]
+    rates = [float(r) for r in P["rates"]]
+    phases = P.get("phases", 3)
     rng = np.random.default_rng(9)
-    await reset(dut)
+    bench = await reset(dut)
     passed = []
     for rate in rates:
         ok = True
@@ -101,16 +102,14 @@ async def count_rate_sweep(dut):
             x = rng.uniform(0, 1) + np.cumsum(v)
             a, b = lines(x, rng, skew=(0.0, 0.0), noise=0.0)
             dut.a.value, dut.b.value = int(a[0]), int(b[0])
-            dut.rst.value = 1
-            await ClockCycles(dut.clk, 2)
+            await bench.reset()
             await FallingEdge(dut.clk)
-            dut.rst.value = 0
             for k in range(n):
                 dut.a.value, dut.b.value = int(a[k]), int(b[k])
                 await FallingEdge(dut.clk)
             moved = (state_position(int(a[-1]), int(b[-1]), x[-1])
                      - state_position(int(a[0]), int(b[0]), x[0])) & MASK
-            if int(dut.errors.value) or int(dut.count.value) != moved:
+            if int(dut.errors.value) or int(dut.position__payload.value) != moved:
                 ok = False
                 break
         passed.append(ok)
@@ -120,6 +119,6 @@ async def count_rate_sweep(dut):
     result = {"rates": rates[:len(passed)], "passed": passed, "max_rate": max(good) if good else 0.0,
               "filter_length": length}
     dut._log.info("count rate sweep: %s", result["max_rate"])
-    if os.environ.get("OUT"):
-        with open(os.environ["OUT"], "w") as f:
+    if P.get("out"):
+        with open(P["out"], "w") as f:
             json.dump(result, f)

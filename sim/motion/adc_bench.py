@@ -1,37 +1,35 @@
-"""cocotb bench: the ADC interface against an AD7476A-family responder."""
+"""cocotb bench: the ADC interface against an AD7476A-family responder.
 
-import os
+Parameters (:func:`sim.harness.params`): ``sample_period``,
+``sclk_half_period``, ``adc_bits`` (the core's), ``frames``.
+"""
 
 import numpy as np
 
 import cocotb
-from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, FallingEdge
 
 from host.motion.adc import AD7476AInterfaceModel
+from sim.harness import Bench, params
 from sim.motion.spi_devices import AD7476A
 
 PERIOD_NS = 40          # 25 MHz
+P = params()
 
 
 async def setup(dut, codes, bits):
-    dut.sample__ready.value = 1
     adc = AD7476A(dut, codes, bits=bits)
-    Clock(dut.clk, PERIOD_NS, unit="ns").start()
-    dut.rst.value = 1
-    await ClockCycles(dut.clk, 2)
-    dut.rst.value = 0
+    await Bench(dut, period_ns=PERIOD_NS).start()
     return adc
 
 
-def params():
-    return dict(sample_period=int(os.environ["SAMPLE_PERIOD"]),
-                sclk_half_period=int(os.environ["HALF"]), adc_bits=int(os.environ["BITS"]))
+def core_params():
+    return {k: P[k] for k in ("sample_period", "sclk_half_period", "adc_bits")}
 
 
 @cocotb.test()
 async def codes_stream_out_and_bad_frames_are_counted(dut):
-    p = params()
+    p = core_params()
     model = AD7476AInterfaceModel(**p)
     rng = np.random.default_rng(11)
     bits = p["adc_bits"]
@@ -47,10 +45,10 @@ async def codes_stream_out_and_bad_frames_are_counted(dut):
 
     adc = await setup(dut, codes, bits)
     got = []
-    n = int(os.environ.get("FRAMES", "40"))
+    n = P.get("frames", 40)
     while len(adc.sent) < n:
         await FallingEdge(dut.clk)
-        if int(dut.sample__valid.value) and int(dut.sample__ready.value):
+        if int(dut.sample__valid.value):
             got.append(int(dut.sample__payload.value))
     await ClockCycles(dut.clk, p["sample_period"])
     await FallingEdge(dut.clk)
@@ -68,16 +66,20 @@ async def codes_stream_out_and_bad_frames_are_counted(dut):
 
 
 @cocotb.test()
-async def an_unconsumed_code_is_replaced_and_counted_as_overrun(dut):
-    p = params()
-    adc = await setup(dut, lambda: (0x5A5 & ((1 << p["adc_bits"]) - 1), 0), p["adc_bits"])
-    dut.sample__ready.value = 0
-    while len(adc.sent) < 4:
+async def each_code_is_one_valid_cycle_and_held_until_the_next(dut):
+    """The stream cannot wait (``always_ready``): every code is one
+    ``sample.valid`` cycle, one per conversion, and the payload holds it."""
+    p = core_params()
+    code = 0x5A5 & ((1 << p["adc_bits"]) - 1)
+    adc = await setup(dut, lambda: (code, 0), p["adc_bits"])
+    valid_cycles, held = 0, True
+    while len(adc.sent) < 5:
         await FallingEdge(dut.clk)
-    await ClockCycles(dut.clk, p["sample_period"])
-    await FallingEdge(dut.clk)
-    assert int(dut.sample__valid.value) == 1
+        if int(dut.sample__valid.value):
+            valid_cycles += 1
+        elif valid_cycles:
+            held &= int(dut.sample__payload.value) == code
     completed = len(adc.sent) - 1                # the last conversion is still under way
-    assert int(dut.overruns.value) == completed - 1, (int(dut.overruns.value), completed)
-    assert int(dut.sample__payload.value) == 0x5A5 & ((1 << p["adc_bits"]) - 1)
+    assert valid_cycles == completed, (valid_cycles, completed)
+    assert held, "the payload changed between codes"
     assert int(dut.frame_errors.value) == 0

@@ -1,0 +1,20 @@
+"""The link cores at the prototype's numbers, for ``mlcms build`` and the tests.
+
+``CORES()`` yields ``(name, factory)`` pairs on the thesis' 24.756 MHz clock
+at its default 1.28 Mbit/s.
+"""
+
+from .params import THESIS_CLK_HZ
+from .receiver import Receiver
+from .transmitter import Transmitter
+
+#: The thesis' default bit rate, bit/s.
+BIT_RATE = 1_280_000
+
+
+def CORES():
+    """``(name, factory)`` of each link core at the thesis' numbers."""
+    yield "link_tx", lambda: Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=BIT_RATE, mode="free")
+    yield "link_tx_triggered", lambda: Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=BIT_RATE,
+                                                   mode="triggered")
+    yield "link_rx", lambda: Receiver(clk_hz=THESIS_CLK_HZ, bit_rate=BIT_RATE)
