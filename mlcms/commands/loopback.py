@@ -31,6 +31,9 @@ def add_arguments(p):
                         "--hdl adds the hdl_* keys)")
     p.add_argument("--hdl", action="store_true",
                    help="run on the simulated gateware (Verilator, or SIM=icarus) instead of the model")
+    p.add_argument("--waves", metavar="FILE", default=None,
+                   help="with --hdl: write an FST waveform of the first chunk of packets to FILE "
+                        "(open it with GTKWave or Surfer)")
 
 
 def check(args):
@@ -67,6 +70,15 @@ def check(args):
             test()
         except (TypeError, ValueError) as e:
             raise UsageError(f"argument {flag}: {e}") from None
+    if args.waves is not None:
+        import os
+        from pathlib import Path
+
+        if not args.hdl:
+            raise UsageError("argument --waves: only with --hdl (the model has no waveform)")
+        folder = Path(args.waves).resolve().parent
+        if Path(args.waves).is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):
+            raise UsageError(f"argument --waves: cannot write a file at {args.waves}")
     # and all of them together, as the model will
     loopback.check_parameters(bit_rate=args.bit_rate, clk_hz=args.clk_hz, packets=args.packets,
                               ber=args.ber, offset=args.offset, jitter=args.jitter,
@@ -78,9 +90,9 @@ def check(args):
 def _check_simulator():
     """A missing simulator is one line, not a traceback."""
     try:
-        from sim import runner
+        from .. import toolchain
 
-        runner.simulator()
+        toolchain.simulator()
     except ImportError as e:
         raise UsageError(f"--hdl needs the simulation harness, which is missing here ({e})") from None
     except Exception as e:  # SimulatorMissing, or a bad SIM value
@@ -113,18 +125,19 @@ def run_hdl(args, quiet=None):
     import tempfile
     from pathlib import Path
 
-    from sim import runner
-    from sim.link.loopback_top import LinkLoopback
+    from firmware.link_loopback import LinkLoopback
 
-    from ..hdltools import emit
+    from .. import toolchain
 
     quiet = args.json if quiet is None else quiet
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, file=sys.stderr, flush=True))
     top = LinkLoopback(tx_clk_hz=args.clk_hz, rx_clk_hz=args.clk_hz, bit_rate=args.bit_rate,
                        start_tolerance=args.start_tolerance)
-    say(f"building the loopback design ({runner.simulator()}) ...")
-    d = runner.build(f"link_loopback_{args.bit_rate}_{args.clk_hz}_{args.start_tolerance}",
-                     {"link_loopback.v": emit(top, "link_loopback")}, "link_loopback")
+    sim = toolchain.simulator()
+    say(f"building the loopback design ({sim}; a first build takes about a minute) ...")
+    waves = args.waves is not None
+    d = toolchain.compile_design("link_loopback", {"link_loopback.v": toolchain.emit(top, "link_loopback")},
+                                 "link_loopback", waves=waves)
     # Simulated in chunks of packets (each from reset, with its own seed), so
     # that a progress bar can follow; the counts add up.
     from ..progress import bar
@@ -137,11 +150,12 @@ def run_hdl(args, quiet=None):
         for k, first in enumerate(range(0, args.packets, chunk)):
             n = min(chunk, args.packets - first)
             result = Path(tmp) / f"loopback{k}.json"
-            env = {"TX_CLK_HZ": args.clk_hz, "RX_CLK_HZ": args.clk_hz, "BIT_RATE": args.bit_rate,
-                   "OFFSET": args.offset, "JITTER": args.jitter, "BER": args.ber,
-                   "PACKETS": n, "SEED": args.seed * 1000 + k, "RESULT": result}
+            params = {"tx_clk_hz": args.clk_hz, "rx_clk_hz": args.clk_hz, "bit_rate": args.bit_rate,
+                      "offset": args.offset, "jitter": args.jitter, "ber": args.ber,
+                      "packets": n, "seed": args.seed * 1000 + k, "result": str(result)}
             try:
-                runner.run(d, "link_loopback", "sim.link.loopback_bench", env=env)
+                toolchain.simulate(d, "link_loopback", "sim.link.loopback_bench", params=params,
+                                   waves=args.waves if waves and k == 0 else False)
             except AssertionError as e:
                 if not result.exists():
                     raise
@@ -170,7 +184,7 @@ def run_hdl(args, quiet=None):
         # START beyond one per packet sent is false, so this is a lower bound
         # (exact on a line that loses no START).
         "false_starts": max(0, total["start_seen"] - total["packets"]),
-        "hdl_simulator": runner.simulator(),
+        "hdl_simulator": sim,
     })
     return total
 

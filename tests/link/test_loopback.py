@@ -8,9 +8,8 @@ from hdl.link.params import THESIS_BIT_RATES, THESIS_CLK_HZ
 from host.link import loopback
 from mlcms import cli
 from mlcms.commands.loopback import HDL_KEYS
-from mlcms.hdltools import emit
-from sim import runner
-from sim.link.loopback_top import LinkLoopback
+
+from .helpers import run_loopback
 
 JSON_KEYS = {"packets", "ok", "corrected", "dropped", "undetected", "latency_us_mean",
              "latency_us_max", "bit_rate"}
@@ -50,14 +49,14 @@ def test_loopback_cli_json_has_the_documented_keys(capsys):
     assert r["packets"] == 50
 
 
-@pytest.mark.parametrize("bit_rate", THESIS_BIT_RATES)
+# The slowest thesis rate and the default (built for the tests below too):
+# each rate is a design of its own to compile. The transmitter is held to its
+# model at all four rates in test_gateware.py, and `mlcms bench link` gives
+# the model's latency at all four.
+@pytest.mark.parametrize("bit_rate", [THESIS_BIT_RATES[0], 1_280_000])
 def test_gateware_loopback_latency_per_bit_rate(sim_name, bit_rate, tmp_path):
-    top = LinkLoopback(tx_clk_hz=THESIS_CLK_HZ, rx_clk_hz=THESIS_CLK_HZ, bit_rate=bit_rate)
-    d = runner.build(f"link_loopback_{bit_rate}_{THESIS_CLK_HZ}_1",
-                     {"link_loopback.v": emit(top, "link_loopback")}, "link_loopback")
     out = tmp_path / "r.json"
-    runner.run(d, "link_loopback", "sim.link.loopback_bench",
-               env={"BIT_RATE": bit_rate, "PACKETS": 12, "RESULT": out})
+    run_loopback(bit_rate=bit_rate, packets=12, result=str(out))
     r = json.loads(out.read_text())
     assert r["ok"] == 12
     bit_cycles = THESIS_CLK_HZ / bit_rate
@@ -68,13 +67,9 @@ def test_gateware_loopback_latency_per_bit_rate(sim_name, bit_rate, tmp_path):
 
 
 def test_gateware_loopback_with_offset_errors_and_jitter(sim_name, tmp_path):
-    top = LinkLoopback(tx_clk_hz=THESIS_CLK_HZ, rx_clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000)
-    d = runner.build(f"link_loopback_1280000_{THESIS_CLK_HZ}_1",
-                     {"link_loopback.v": emit(top, "link_loopback")}, "link_loopback")
     out = tmp_path / "r.json"
-    runner.run(d, "link_loopback", "sim.link.loopback_bench",
-               env={"BIT_RATE": 1_280_000, "PACKETS": 30, "RESULT": out, "BER": 0.01,
-                    "OFFSET": -0.01, "JITTER": 1, "SEED": 5})
+    run_loopback(bit_rate=1_280_000, packets=30, result=str(out), ber=0.01, offset=-0.01,
+                 jitter=1, seed=5)
     r = json.loads(out.read_text())
     assert r["undetected"] == 0
     assert r["ok"] + r["corrected"] + r["dropped"] == 30
