@@ -39,6 +39,9 @@ TABLE = _table()
 
 def crc16_usb(data):
     """CRC-16/USB of a bytes-like object, as an int."""
+    if not isinstance(data, (bytes, bytearray, memoryview)):
+        # bytes(5) would be five zero bytes, and bytes("abc") needs an encoding
+        raise TypeError(f"Data must be bytes-like, not {data!r}")
     crc = INIT
     for b in bytes(data):
         crc = (crc >> 8) ^ int(TABLE[(crc ^ b) & 0xFF])
@@ -47,7 +50,13 @@ def crc16_usb(data):
 
 def crc16_usb_rows(byte_rows):
     """CRC-16/USB of every row of a ``(n, k)`` uint8 array, as uint16 ``(n,)``."""
-    byte_rows = np.asarray(byte_rows, dtype=np.uint8)
+    a = np.asarray(byte_rows)
+    if a.ndim != 2:
+        raise ValueError(f"Byte rows must be a 2-D array, not shape {a.shape!r}")
+    if a.dtype != np.uint8 and a.size and (a.dtype.kind not in "iu" or a.min() < 0 or a.max() > 255):
+        raise ValueError(f"Byte rows must hold integers in 0..255, not {a.dtype} values "
+                         f"from {a.min()!r} to {a.max()!r}")
+    byte_rows = a.astype(np.uint8, copy=False)
     crc = np.full(byte_rows.shape[0], INIT, dtype=np.uint16)
     for i in range(byte_rows.shape[1]):
         crc = (crc >> 8) ^ TABLE[(crc ^ byte_rows[:, i]) & 0xFF]
@@ -65,7 +74,11 @@ def crc12_cdma2000_bits(bit_rows):
     Returns uint16 ``(n,)``. Fed the bits of bytes MSB first, it is the
     catalogue CRC of those bytes (no reflection).
     """
-    bit_rows = np.asarray(bit_rows, dtype=np.uint16)
+    from .packet import as_bits  # packet imports this module
+
+    bit_rows = as_bits(bit_rows, "Bits").astype(np.uint16)
+    if bit_rows.ndim != 2:
+        raise ValueError(f"Bits must be an (n, k) array, not shape {bit_rows.shape!r}")
     crc = np.full(bit_rows.shape[0], CRC12_INIT, dtype=np.uint16)
     for i in range(bit_rows.shape[1]):
         top = ((crc >> 11) ^ bit_rows[:, i]) & 1

@@ -42,8 +42,13 @@ _BODY_TABLES = _byte_tables(BODY_INDEX)
 _WIRE_TABLES = _byte_tables(WIRE_INDEX)
 
 
-def _xor_index(bit_rows, tables):
-    packed = np.packbits(np.asarray(bit_rows, dtype=np.uint8), axis=1)
+def _xor_index(bit_rows, tables, width, what):
+    from .packet import as_bits  # packet imports this module
+
+    bits = as_bits(bit_rows, what)
+    if bits.ndim != 2 or bits.shape[1] != width:
+        raise ValueError(f"{what} must be an (n, {width}) array of bits, not shape {bits.shape!r}")
+    packed = np.packbits(bits, axis=1)
     acc = np.zeros(packed.shape[0], dtype=np.uint8)
     for pos in range(packed.shape[1]):
         acc ^= tables[pos][packed[:, pos]]
@@ -52,9 +57,9 @@ def _xor_index(bit_rows, tables):
 
 def check_bits(body_rows):
     """The 7 check bits (as an int ``p0 + 2 p1 + ...``) of each ``(n, 100)`` BODY row."""
-    return _xor_index(body_rows, _BODY_TABLES)
+    return _xor_index(body_rows, _BODY_TABLES, BODY_BITS, "BODY rows")
 
 
 def syndrome(protected_rows):
     """Syndrome of each ``(n, 107)`` BODY + CHECK row (0: no error seen)."""
-    return _xor_index(protected_rows, _WIRE_TABLES)
+    return _xor_index(protected_rows, _WIRE_TABLES, PROTECTED_BITS, "Protected rows")

@@ -12,6 +12,8 @@ otherwise unchanged. RD- is 0, RD+ is 1.
 
 import numpy as np
 
+from contract.checks import check_choice, check_int
+
 RD_MINUS, RD_PLUS = 0, 1
 
 # 5b/6b: x -> (abcdei for RD-, abcdei for RD+), IEEE 802.3 table 36-1.
@@ -49,8 +51,8 @@ def _rd_after(bits, rd):
 
 def encode_symbol(byte, rd):
     """Encode one data byte. Returns ``(code, rd_after)``; ``code`` as above."""
-    if not 0 <= byte <= 255:
-        raise ValueError(f"Byte must be an integer in 0..255, not {byte!r}")
+    byte = check_int(byte, "Byte", minimum=0, maximum=255)
+    rd = check_choice(rd, "Running disparity", (RD_MINUS, RD_PLUS))
     x, y = byte & 0x1F, byte >> 5
     six = _6B[x][rd]
     rd6 = _rd_after(six, rd)
@@ -81,15 +83,31 @@ ENCODE, DECODE = _tables()
 
 def decode_symbol(code, rd):
     """Decode one code group. Returns ``(byte, rd_after)`` or ``None`` if invalid."""
-    v = int(DECODE[rd * 1024 + (code & 0x3FF)])
+    code = check_int(code, "Code group", minimum=0, maximum=1023)
+    rd = check_choice(rd, "Running disparity", (RD_MINUS, RD_PLUS))
+    v = int(DECODE[rd * 1024 + code])
     if v < 0:
         return None
     return v & 0xFF, v >> 8
 
 
+def _rows(rows, what, top):
+    """A 2-D integer array with values in 0..top (no silent wrap-around by a cast)."""
+    a = np.asarray(rows)
+    if a.ndim != 2:
+        raise ValueError(f"{what} must be a 2-D array, not shape {a.shape!r}")
+    if a.dtype.kind not in "iu":
+        raise TypeError(f"{what} must hold integers in 0..{top}, not {a.dtype} values")
+    if a.size and (a.min() < 0 or a.max() > top):
+        bad = a.min() if a.min() < 0 else a.max()
+        raise ValueError(f"{what} must hold integers in 0..{top}, not {bad.item()!r}")
+    return a.astype(np.uint8 if top == 255 else np.uint16, copy=False)
+
+
 def encode_rows(byte_rows, rd=RD_MINUS):
     """Encode every row of a ``(n, k)`` uint8 array from RD ``rd``: ``(n, k)`` uint16 codes."""
-    byte_rows = np.asarray(byte_rows, dtype=np.uint8)
+    check_choice(rd, "Running disparity", (RD_MINUS, RD_PLUS))
+    byte_rows = _rows(byte_rows, "Byte rows", 255)
     n, k = byte_rows.shape
     codes = np.empty((n, k), dtype=np.uint16)
     state = np.full(n, rd, dtype=np.uint16)
@@ -107,7 +125,8 @@ def decode_rows(code_rows, rd=RD_MINUS):
     every code group is a valid data code group for the running disparity
     at its place.
     """
-    code_rows = np.asarray(code_rows, dtype=np.int64)
+    check_choice(rd, "Running disparity", (RD_MINUS, RD_PLUS))
+    code_rows = _rows(code_rows, "Code rows", 1023).astype(np.int64)
     n, k = code_rows.shape
     out = np.empty((n, k), dtype=np.uint8)
     valid = np.ones(n, dtype=bool)
