@@ -192,11 +192,16 @@ class Scenario:
         check_real(self.relay_time, "Relay time", **nonneg)
         check_real(self.x_start, "Stroke start")
         check_real(self.x_end, "Stroke end")
-        if not self.x_start < HANDOVER_X - self.dead_zone / 2 < HANDOVER_X + self.dead_zone / 2 \
+        if not self.x_start < HANDOVER_X - self.dead_zone / 2 <= HANDOVER_X + self.dead_zone / 2 \
                 < self.x_end:
             raise ValueError(f"The stroke must cross the hand-over at 12.5 mm +- half the dead zone, "
                              f"not {self.x_start!r} m to {self.x_end!r} m")
         check_real(self.platform_time, "Platform stroke time", **pos)
+        if not self.dead_time <= self.platform_time / 2:
+            # Longer, and a dead window runs into the next hand-over or past
+            # the end of the run: the scenario no longer measures one hand-over.
+            raise ValueError(f"Dead time must be at most half a platform stroke "
+                             f"({self.platform_time / 2:g} s), not {self.dead_time!r}")
         check_real(self.beam_mass, "Beam mass", **pos)
         check_real(self.beam_dwell, "Beam dwell", **nonneg)
         if not isinstance(self.beam_points, tuple) or len(self.beam_points) < 2 \

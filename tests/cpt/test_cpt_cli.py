@@ -80,6 +80,8 @@ BAD = [
     (["--dead-time", "nan"], "--dead-time: Dead time must be a positive number, not nan"),
     (["--dead-time", "1e-4"],
      "--dead-time: Dead time must be at least 3 bus samples (0.00015 s at 5e-05 s), not 0.0001"),
+    (["--dead-time", "0.31"],
+     "--dead-time: Dead time must be at most half a platform stroke (0.3 s), not 0.31"),
     (["--dt", "0"], "--dt: Bus sample must be a number in 1e-05..0.001, not 0.0"),
     (["--dt", "-1"], "--dt: Bus sample must be a number in 1e-05..0.001, not -1.0"),
     (["--dt", "1e-7"], "--dt: Bus sample must be a number in 1e-05..0.001, not 1e-07"),

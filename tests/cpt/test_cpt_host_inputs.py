@@ -197,6 +197,8 @@ CASES = [
      ValueError, 'Dead time must be a positive number, not -0.03'),
     ('Scenario(dead_time=1e-4)',
      ValueError, 'Dead time must be at least 3 bus samples (0.00015 s at 5e-05 s), not 0.0001'),
+    ('Scenario(dead_time=0.5)',
+     ValueError, 'Dead time must be at most half a platform stroke (0.3 s), not 0.5'),
     ('Scenario(dt=0)',
      ValueError, 'Bus sample must be a number in 1e-05..0.001, not 0'),
     ('Scenario(dt=1e-7)',

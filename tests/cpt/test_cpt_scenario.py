@@ -111,6 +111,16 @@ def test_coupling_map_meets_what_the_thesis_states_of_the_final_secondary():
     assert sc.coupling_map(s, 2 * half, 2 * half) == pytest.approx(corner)
 
 
+def test_without_a_dead_zone_both_hand_overs_happen_at_the_boundary():
+    # Solid-state switches need no dead zone (docs/cpt.md): 0 is a valid zone.
+    r = sc.run(sc.Scenario(dead_zone=0.0, dt=200e-6))
+    act = r.bus.active
+    offs = np.nonzero((act[:-1] >= 0) & (act[1:] < 0))[0]
+    assert len(offs) == 2
+    for i in offs:
+        assert r.x[i] == pytest.approx(12.5e-3, abs=50e-6)
+
+
 def test_a_stroke_that_misses_the_hand_over_is_rejected():
     with pytest.raises(ValueError) as e:
         sc.run(sc.Scenario(x_end=12.8e-3))
