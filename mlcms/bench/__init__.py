@@ -13,7 +13,7 @@ import time
 
 from .. import BUILD
 
-AREAS = ("link", "motion", "cpt", "actuator")
+AREAS = ("link", "motion", "cpt", "actuator", "control")
 
 
 def machine():
