@@ -65,6 +65,8 @@ def run(area, quick):
     import importlib
 
     module = importlib.import_module(f"mlcms.bench.{area}")
+    # the header first, so that a long run says what it is from its start
+    print(f"== bench {area}{' (quick)' if quick else ''} on {machine()['cpu']} ==", flush=True)
     t0 = time.perf_counter()
     result = module.measure(quick=quick)
     result["quick"] = bool(quick)
@@ -73,7 +75,6 @@ def run(area, quick):
     path = write(area, result)
     rows = [(k, format_value(v)) for k, v in flatten(result) if not k.startswith("machine.")]
     width = max(len(k) for k, _ in rows)
-    print(f"== bench {area}{' (quick)' if quick else ''} on {result['machine']['cpu']} ==")
     for k, v in rows:
         print(f"  {k:<{width}}  {v}")
     print(f"  -> {path.relative_to(BUILD.parent)}")

@@ -108,12 +108,20 @@ def resources():
 def measure(quick):
     from hdl.motion.quadrature import QuadratureDecoder
 
+    from ..build import say
+
+    say("[1/5] sine error over all 2**20 angles (model) ...")
     err_max, err_rms = sine_error()
     # the speed of the lag measurement: the decoder's documented maximum count rate
     top_rate = QuadratureDecoder.max_count_rate(CLK_HZ, FILTER_LENGTH)
     rate_per_cycle = top_rate / CLK_HZ
+    say("[2/5] commutator angle lag at the maximum count rate (gateware; a first build compiles it) ...")
     lag_rot, (cycles, latency) = lag(ROTARY, rate_per_cycle, 12 if quick else 60)
+    say("[3/5] quadrature decoder count-rate sweep (gateware) ...")
     measured = max_count_rate(quick)
+    say("[4/5] DAC update loop (gateware) ...")
+    dac = dac_cycles()
+    say("[5/5] iCE40 cell counts (Yosys) ...")
     return {
         "sine_error_lsb_max": err_max,
         "sine_error_lsb_rms": err_rms,
@@ -121,7 +129,7 @@ def measure(quick):
         "commutation_latency_cycles": latency,
         "angle_lag_deg_at_max_speed": lag_rot["lag_deg_max"],
         "max_count_rate_hz": measured,
-        "dac_update_rate_hz": CLK_HZ / dac_cycles(),
+        "dac_update_rate_hz": CLK_HZ / dac,
         "ice40": resources(),
     }
 

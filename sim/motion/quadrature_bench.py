@@ -122,3 +122,52 @@ async def count_rate_sweep(dut):
     if P.get("out"):
         with open(P["out"], "w") as f:
             json.dump(result, f)
+
+
+@cocotb.test()
+async def asynchronous_glitches(dut):
+    """Pulses on A or B at random phases, not aligned to the clock.
+
+    A pulse shorter than ``filter_length - 1`` clock periods is sampled at
+    most ``filter_length - 1`` times, whatever its phase, so the filter never
+    takes it: position and errors never move. A pulse longer than
+    ``filter_length`` periods is sampled at least ``filter_length`` times and
+    is always taken (position steps and steps back), so the watch can fail.
+    """
+    import random
+
+    from cocotb.triggers import Timer
+
+    length = P["filter_length"]
+    rng = random.Random(P.get("seed", 1))
+    bench = await reset(dut)
+    period = bench.period_ps
+    moves = []
+
+    async def watch():
+        while True:
+            await dut.position__payload.value_change
+            moves.append(int(dut.position__payload.value))
+
+    for _ in range(length + 6):
+        await FallingEdge(dut.clk)
+    cocotb.start_soon(watch())
+
+    async def pulse(line, width_ps):
+        await Timer(rng.randrange(1, period), unit="ps")
+        line.value = 1
+        await Timer(width_ps, unit="ps")
+        line.value = 0
+        await Timer((length + 6) * period, unit="ps")
+
+    for _ in range(P.get("pulses", 100)):
+        await pulse(rng.choice([dut.a, dut.b]), (length - 1) * period - rng.randrange(1, period // 2))
+    assert moves == [], f"a pulse shorter than {length - 1} periods moved the count: {moves[:6]}"
+    assert int(dut.errors.value) == 0
+    seen = 0
+    for _ in range(10):
+        before = len(moves)
+        await pulse(dut.a, length * period + rng.randrange(1, period // 2))
+        seen += len(moves) > before
+    assert seen == 10, f"only {seen} of 10 pulses longer than {length} periods were taken"
+    assert int(dut.position__payload.value) == 0 and int(dut.errors.value) == 0

@@ -50,3 +50,8 @@ def test_decoder_matches_model_and_motion(sim_name, length, scenario):
     and lost above the ideal limit."""
     run("quadrature", {"filter_length": length}, testcase="encoder_bench",
         filter_length=length, scenario=scenario, seed=7, cycles=12000)
+
+
+def test_asynchronous_glitches_shorter_than_filter_length_minus_one_are_never_seen(sim_name):
+    run("quadrature", {"filter_length": 4}, testcase="asynchronous_glitches",
+        filter_length=4, seed=3, pulses=100)
