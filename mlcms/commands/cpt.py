@@ -59,7 +59,7 @@ def add_arguments(p):
                    help="bus sample, s, 10 us..1 ms (default 50 us, with --quick 200 us)")
     p.add_argument("--quick", action="store_true",
                    help="coarser runs: 200 us bus sample, fewer points (measured on this 2-core "
-                        "machine, shared/busy: 4-8 s; the full run 32 s)")
+                        "machine, shared/busy: 4-8 s; the full run 32-36 s)")
     p.add_argument("--out", default=str(BUILD / "cpt"), metavar="DIR",
                    help="folder for the PNG plots (default build/cpt); made if missing")
 
