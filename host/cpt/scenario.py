@@ -206,7 +206,8 @@ class Scenario:
         check_real(self.beam_dwell, "Beam dwell", **nonneg)
         if not isinstance(self.beam_points, tuple) or len(self.beam_points) < 2 \
                 or not all(is_real(x) for x in self.beam_points):
-            raise TypeError(f"Beam points must be a tuple of at least 2 numbers, not {self.beam_points!r}")
+            raise TypeError(f"Beam points must be a tuple of at least 2 numbers, "
+                            f"not {self.beam_points!r}")
         for a, b in zip(self.beam_points, self.beam_points[1:]):
             BeamMove(b - a, self.beam_speed, self.beam_accel)
         check_real(self.motor_constant, "Motor constant", **pos)

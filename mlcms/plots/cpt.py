@@ -206,7 +206,8 @@ def min_capacitor(curve, capacitance=None, dead_time=None):
             color=COLOURS["point"], label="scenario's hand-over energy, from the lower threshold")
     if capacitance is not None and dead_time is not None:
         ax.plot([dead_time * 1e3], [capacitance * 1e3], "*", color="k", ms=10,
-                label=f"this run's capacitor and dead time ({capacitance * 1e3:.3g} mF, {dead_time * 1e3:.3g} ms)")
+                label=f"this run's capacitor and dead time "
+                      f"({capacitance * 1e3:.3g} mF, {dead_time * 1e3:.3g} ms)")
     ax.set_xlabel("dead time [ms]")
     ax.set_ylabel("smallest capacitor [mF]")
     ax.set_ylim(0, None)
