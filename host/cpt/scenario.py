@@ -115,7 +115,8 @@ class Scenario:
     Attributes (thesis value, "assumed" or "calibrated")
     ----------------------------------------------------
     capacitance : 10 mF.  v_low, v_high : 57.5 V, 58.5 V.  v_start : 58 V.
-    electronics : 5 W constant.  dead_time : 30 ms.  dead_zone : 1 mm.
+    electronics : 5 W constant.  dead_time : 30 ms (3 bus samples up to half
+    a stroke).  dead_zone : 1 mm.
     x_start, x_end : 5 mm, 41.5 mm.  platform_time : 0.6 s per stroke (assumed).
     beam_mass : 1.5 kg.  beam_accel : 10 m/s^2.  motor_constant : 8.1 N/A
     (two linear motors share the force).  beam_points : 0, 0.15, 0.30 m
