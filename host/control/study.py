@@ -240,10 +240,12 @@ def speed_sweep(speeds, bit_rate=1_280_000, names=("wired", "thesis", "both"), p
     return out
 
 
-def full(quick=False, progress=None, seed=1):
+def full(quick=False, progress=None, seed=1, rates=lt.RATES, bandwidth=True, bers=None, speeds=None):
     """Every experiment of docs/control.md; ``progress(step_name)`` per step.
 
-    Returns a dict of plain data (numbers and arrays) for the plots and the bench.
+    ``rates``, ``bandwidth``, ``bers`` and ``speeds`` narrow the study (the
+    tests run a small one). Returns a dict of plain data (numbers and arrays)
+    for the plots and the bench.
     """
     from .loop import packet_loss
     tick = progress or (lambda *_: None)
@@ -251,13 +253,13 @@ def full(quick=False, progress=None, seed=1):
     out = {"quick": quick, "results": {}, "frf": {}, "lines": {}, "instability": {}}
     # the configurations, every rate
     for name in CONFIGS:
-        rates = (None,) if name == "wired" else lt.RATES
         out["results"][name] = {}
-        for rate in rates:
+        for rate in ((None,) if name == "wired" else rates):
             r = evaluate(name, rate, plant, seed=seed, bandwidth=False)
             cfg = config(name, rate)
-            r.bandwidth_hz = max_bandwidth(cfg, plant, r.trace.delay_clean if rate else np.zeros(1),
-                                                rel_tol=0.1 if quick else 0.005)
+            if bandwidth:
+                r.bandwidth_hz = max_bandwidth(cfg, plant, r.trace.delay_clean if rate else np.zeros(1),
+                                               rel_tol=0.1 if quick else 0.005)
             out["results"][name][rate or 0] = r
             tick(f"{name} {rate or 'wired'}")
     # FRFs (fig. 6.6) and the delay read from their phase
@@ -266,7 +268,7 @@ def full(quick=False, progress=None, seed=1):
     out["frf"]["wired"] = {0: {"f": f, "H": Hw}}
     for name in ("thesis", "both"):
         out["frf"][name] = {}
-        for rate in lt.RATES:
+        for rate in rates:
             f, H, tr = frf(name, rate, plant, periods=periods, seed=seed)
             d, per_f = analysis.delay_from_phase(f, H, Hw, fmax=500)
             tr = tr.after(SETTLE)
@@ -283,7 +285,7 @@ def full(quick=False, progress=None, seed=1):
                                         "f": f if (rate in (0, 1_280_000)) else None,
                                         "a": a if (rate in (0, 1_280_000)) else None}
     # the thesis' instability estimate, per rate
-    for rate in lt.RATES:
+    for rate in rates:
         r = out["results"]["thesis"][rate]
         cfg = config("thesis", rate)
         loss = packet_loss(cfg.bit_error_rate, cfg.start_tolerance)
@@ -291,10 +293,13 @@ def full(quick=False, progress=None, seed=1):
         out["instability"][rate] = {"losses_in_a_row": n, "loss_ratio": loss, "interval_s": interval}
     tick("instability")
     # best bit rate against BER
-    bers = (1e-5, 1e-3, 1e-2) if quick else (1e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2)
-    out["ber"] = ber_sweep(bers, plant=plant, seed=seed)
+    if bers is None:
+        bers = (1e-5, 1e-3, 1e-2) if quick else (1e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2)
+    out["ber"] = ber_sweep(bers, rates=rates, plant=plant, seed=seed)
     tick("BER sweep")
-    out["speed"] = speed_sweep((5.0, 10.0) if quick else (2.0, 5.0, 10.0, 20.0), plant=plant, seed=seed)
+    if speeds is None:
+        speeds = (5.0, 10.0) if quick else (2.0, 5.0, 10.0, 20.0)
+    out["speed"] = speed_sweep(speeds, plant=plant, seed=seed)
     tick("speed sweep")
     return out
 
