@@ -221,7 +221,8 @@ def ber_sweep(bers, rates=lt.RATES, names=("thesis", "both"), plant=Plant(), mov
                              "loss": tr.packets["loss_ratio"]}
                 if progress:
                     progress()
-            best = min(row, key=lambda r: row[r]["max_error_mrad"])
+            # max errors are quantised to encoder counts and often tie: RMS breaks ties
+            best = min(row, key=lambda r: (round(row[r]["max_error_mrad"], 6), row[r]["rms_error_mrad"]))
             out[name][ber] = {"rates": row, "best_rate": best}
     return out
 

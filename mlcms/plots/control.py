@@ -23,18 +23,22 @@ def fig_6_6_frf(out):
     fig, ax = figure(3, 1, figsize=(8, 9), sharex=True)
     w = out["frf"]["wired"][0]
     ax[0].semilogx(w["f"], 20 * np.log10(np.abs(w["H"])), "k", label="wired")
-    ax[1].semilogx(w["f"], np.degrees(np.unwrap(np.angle(w["H"]))), "k", label="wired")
+    pw = np.degrees(np.unwrap(np.angle(w["H"])))
+    pw -= 360 * np.round(pw[0] / 360)
+    ax[1].semilogx(w["f"], pw, "k", label="wired")
     for rate, d in out["frf"]["thesis"].items():
         c = RATE_COLOURS[rate]
         ax[0].semilogx(d["f"], 20 * np.log10(np.abs(d["H"])), color=c, lw=0.9, label=rate_label(rate))
-        ax[1].semilogx(d["f"], np.degrees(np.unwrap(np.angle(d["H"]))), color=c, lw=0.9, label=rate_label(rate))
-        ax[2].semilogx(d["f"], d["delay_per_f_us"] if d["delay_per_f_us"].size == d["f"].size
-                       else np.full(d["f"].size, np.nan), "o-", ms=3, color=c,
+        ph = np.degrees(np.unwrap(np.angle(d["H"])))
+        ph -= 360 * np.round((ph[0] - pw[0]) / 360)     # same branch as the wired phase
+        ax[1].semilogx(d["f"], ph, color=c, lw=0.9, label=rate_label(rate))
+        n = d["delay_per_f_us"].size
+        ax[2].semilogx(d["f"][:n], d["delay_per_f_us"], "o-", ms=3, color=c,
                        label=f"{rate_label(rate)}: fit {d['delay_us']:.0f} us, "
                              f"per sample {d['sample_delay_us']:.0f} us")
     ax[0].set_ylabel("|Y/U| [dB rad/A]")
     ax[1].set_ylabel("phase [deg]")
-    ax[2].set_ylabel("added delay from phase [us]")
+    ax[2].set_ylabel("added delay from phase [us]\n(up to 500 Hz, fitted there)")
     ax[2].set_xlabel("frequency [Hz]")
     ax[2].set_ylim(0, 700)
     ax[0].set_title("like thesis fig. 6.6: current amplitude to position, commutation at the controller")
@@ -168,6 +172,7 @@ def table_6_4_max_error(out):
     ax.axhline(study.THESIS_MAX_ERROR_MRAD[0], color="k", ls="--", lw=1, label="thesis: wired")
     ax.set_xticks(x + 0.4 - wdt / 2, [rate_label(r) for r in rates])
     ax.set_ylabel("maximum position error [mrad]")
+    ax.set_title("like thesis table 6.4: maximum error of the move per rate and configuration")
     ax.set_ylim(0, 8)
     ax.legend(fontsize=7, ncol=3, loc="upper left")
     return fig
@@ -201,8 +206,10 @@ def ber_best_rate(out):
         for rate in per[bers[0]]["rates"]:
             a.semilogx(bers, [per[b]["rates"][rate]["max_error_mrad"] for b in bers], "o-",
                        color=RATE_COLOURS[rate], label=rate_label(rate))
-        a.set_title(f"{name}: best rate " + ", ".join(f"{b:g}: {per[b]['best_rate'] / 1e6:.3f}" for b in bers),
-                    fontsize=8)
+        best = [f"{b:g}: {per[b]['best_rate'] / 1e6:.3f}" for b in bers]
+        half = (len(best) + 1) // 2
+        a.set_title(f"{name} config; best rate (Mbit/s) at BER\n" + ", ".join(best[:half])
+                    + ("\n" + ", ".join(best[half:]) if best[half:] else ""), fontsize=8)
         a.set_xlabel("bit error rate (both links, every rate)")
         a.legend(fontsize=8, loc="upper left")
     ax[0].set_ylabel("max error [mrad]")
