@@ -30,15 +30,18 @@ Figures (keys of ``build/bench/link.json``):
 - ``reserved_check_v2``: the same enumeration in format version 2 (a
   CRC-12 in the downlink's reserved payload bits 52..63): how many of the
   patterns that pass the link's checks the extra check also misses.
-- ``loss_vs_ber``: loopback packet loss and corrected ratio against BER at
-  the four thesis rates, beside the closed form; ``dcr_map``: loss over
-  clock offset x worst-case jitter; both, and the latency distribution,
-  drawn as PNGs in ``build/bench/`` (``figures``).
+- Figures (``figures``), PNGs in ``build/bench/`` with their data in
+  ``build/bench/link_figures.json``: loopback packet loss and corrected
+  ratio against BER at the four thesis rates beside the closed form
+  (``loss_at_ber_1e-3`` here); packets damaged and lost over clock offset x
+  worst-case jitter (``dcr_map_no_damage``: per jitter, the offsets of the
+  grid up to which none was damaged); the latency distribution.
 
 Progress goes to stderr from the start: a header, then one line per step
 (and a bar inside the long ones).
 """
 
+import json
 import multiprocessing as mp
 import shutil
 import sys
@@ -56,6 +59,8 @@ FLOOR_BERS = {"1e-2": 1e-2, "1e-3": 1e-3, "1e-4": 1e-4, "1e-5": 1e-5, "1e-6": 1e
 SWEEP_BERS = (1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2)
 FIGURES = {"loss_vs_ber": "link_loss_vs_ber.png", "dcr_map": "link_dcr_tolerance_map.png",
            "latency": "link_latency.png"}
+#: The figures' data (the whole sweep, map and latencies), next to them.
+FIGURE_DATA = "link_figures.json"
 RATES = (768_000, 1_024_000, 1_280_000, 1_536_000)
 CLK = 24_756_000
 
@@ -213,8 +218,8 @@ def _floor(quick, mc_per_million):
     from host.link import undetected as U
     from host.link.packet import CHECK, PROTECTED_BITS
 
-    n1, n2 = (40, 24) if quick else (600, 300)
-    samples = 300_000 if quick else 6_000_000
+    n1, n2 = (12, 8) if quick else (600, 300)
+    samples = 100_000 if quick else 6_000_000
     rng = np.random.default_rng(31)
     out, sums = {}, {}
     for version, n in ((1, n1), (2, n2)):
@@ -367,6 +372,25 @@ def _dcr_map(quick):
                       "minus": (-(8 - 2 * jb) / 176).tolist()}}
 
 
+def _no_damage(dcr_map):
+    """Per jitter, the largest grid offset of each sign up to which no packet was damaged."""
+    off = np.asarray(dcr_map["offsets"])
+    out = {}
+    for j, row in zip(dcr_map["jitter_samples"], np.asarray(dcr_map["damaged"])):
+        if float(j) not in (0.0, 1.0, 2.0, 3.0):
+            continue
+        res = {}
+        for sign, name in ((1, "plus"), (-1, "minus")):
+            best = 0.0
+            for o in sorted(off[off * sign >= 0] * sign):
+                if row[np.argmin(np.abs(off - sign * o))] > 0:
+                    break
+                best = o
+            res[name] = sign * float(best)
+        out[f"jitter_{j:g}"] = res
+    return out
+
+
 def _figures(sweep, model, dcr_map, latencies, tmp):
     from ..plots import link as figs
     from ..plots import save
@@ -455,7 +479,9 @@ def measure(quick):
         f"jitter_{j}": {"plus": (7 - 2 * j) / 176, "minus": -(8 - 2 * j) / 176} for j in (0, 1, 2, 3)}
     step("tolerance map")
     dcr_map = _dcr_map(quick)
-    out["dcr_map"] = dcr_map
+    # the whole map goes to the figures' data file; here, per jitter, the
+    # largest offsets of the grid (each sign) with no packet damaged
+    out["dcr_map_no_damage"] = _no_damage(dcr_map)
 
     step("undetected floor (exact)")
     exact, floor, reserved = _floor(quick, out["undetected_per_million"])
@@ -477,7 +503,9 @@ def measure(quick):
             d["loss"].append(loss)
             d["corrected"].append(corr)
     model = _closed_form(np.logspace(-4.3, -1.3, 40).tolist())
-    out["loss_vs_ber"] = sweep
+    out["loss_at_ber_1e-3"] = {rate: {"loss": d["loss"][SWEEP_BERS.index(1e-3)],
+                                      "corrected": d["corrected"][SWEEP_BERS.index(1e-3)]}
+                               for rate, d in sweep.items()}
 
     step("figures")
     # drawn into a temporary folder and moved only once all of them are done,
@@ -486,9 +514,12 @@ def measure(quick):
     dest.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=dest) as tmp:
         _figures(sweep, model, dcr_map, latencies, Path(tmp))
-        for name in FIGURES.values():
+        (Path(tmp) / FIGURE_DATA).write_text(json.dumps(
+            {"loss_vs_ber": sweep, "closed_form": model, "dcr_map": dcr_map,
+             "latencies_us": {str(k): v for k, v in latencies.items()}}) + "\n")
+        for name in (*FIGURES.values(), FIGURE_DATA):
             shutil.move(str(Path(tmp) / name), dest / name)
-    out["figures"] = {k: f"build/bench/{v}" for k, v in FIGURES.items()}
+    out["figures"] = {k: f"build/bench/{v}" for k, v in {**FIGURES, "data": FIGURE_DATA}.items()}
 
     step("iCE40 size")
     tx = ice40_stat(emit(Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000), "link_tx"), "link_tx")
