@@ -43,7 +43,7 @@ def measure(quick):
     with bar(len(STEPS) + len(cores), "bench cpt", unit="step") as progress:
         from host.cpt import figures
         from host.cpt import scenario as sc
-        from mlcms.hdltools import emit, ice40_stat
+        from mlcms.toolchain import emit, ice40_stat
 
         tr = figures.transient_250w()
         progress.update(1)
