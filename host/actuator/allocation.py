@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from contract.checks import check_int, check_real
+
 __all__ = ["pseudo_inverse", "min_max", "CoilElectrical", "SOLID", "LITZ"]
 
 
@@ -77,12 +79,9 @@ class CoilElectrical:
     inductance: float = 8.1e-3
 
     def __post_init__(self):
-        if isinstance(self.turns, bool) or not isinstance(self.turns, int) or self.turns < 1:
-            raise ValueError(f"Turns must be a positive integer, not {self.turns!r}")
-        if not self.resistance > 0:
-            raise ValueError(f"Resistance must be a positive number, not {self.resistance!r}")
-        if not self.inductance > 0:
-            raise ValueError(f"Inductance must be a positive number, not {self.inductance!r}")
+        check_int(self.turns, "Turns", minimum=1)
+        check_real(self.resistance, "Resistance", minimum=0, above=True)
+        check_real(self.inductance, "Inductance", minimum=0, above=True)
 
     def current(self, ampere_turns):
         """Coil current, A."""

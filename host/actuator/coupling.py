@@ -7,10 +7,12 @@ element is ``dF_c = i dl x B`` (eq. 2.8); the magnet array feels the opposite
 arm ``r`` of each element (eq. 2.15). Summing per coil with one ampere-turn
 gives that coil's column of the coupling matrix ``K`` (6 x n, eq. 2.33).
 
-The loop integral is evaluated with the midpoint rule on the exact circle
-(points at angles ``2 pi (k + 1/2) / n``, tangential ``dl = r dphi``), which
-for a periodic integrand converges fast, and keeps the point set symmetric
-under the quarter turns and mirrors used by the look-up tables.
+The cross-section is integrated with the rule of ``Filaments`` (Gauss-Legendre
+in radius and height by default), each loop with the midpoint rule on the
+exact circle (points at angles ``2 pi (k + 1/2) / n``, tangential
+``dl = r dphi``), which for a periodic integrand converges fast and keeps the
+point set symmetric under the quarter turns and mirrors used by the look-up
+tables.
 
 Pose ``(x, y, z, theta, psi, phi)``: ``x, y`` displacement of the magnet frame
 from the zero pose, ``z`` the airgap between the resin surface and the bottom
@@ -19,27 +21,54 @@ about the centre of mass. Wrenches are the force on the platform and the
 torque about its centre of mass, both in world axes.
 """
 
-import numpy as np
+import math
 
-__all__ = ["rotation", "CouplingModel", "condition_number"]
+import numpy as np
+from numba import njit
+
+from contract.checks import check_int
+
+__all__ = ["rotation", "rotation_matrix", "CouplingModel", "condition_number"]
+
+
+@njit(cache=True)
+def rotation_matrix(theta, psi, phi):
+    """``Rz(phi) @ Ry(psi) @ Rx(theta)`` (3, 3) for scalar angles, rad.
+
+    The one rotation matrix of the actuator code: compiled, so that the
+    per-sample commutation (:mod:`host.actuator.fastpath`) calls it too.
+    """
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    cf, sf = math.cos(phi), math.sin(phi)
+    R = np.empty((3, 3))
+    R[0, 0] = cf * cp
+    R[0, 1] = cf * sp * st - sf * ct
+    R[0, 2] = cf * sp * ct + sf * st
+    R[1, 0] = sf * cp
+    R[1, 1] = sf * sp * st + cf * ct
+    R[1, 2] = sf * sp * ct - cf * st
+    R[2, 0] = -sp
+    R[2, 1] = cp * st
+    R[2, 2] = cp * ct
+    return R
+
+
+@njit(cache=True)
+def _rotations(theta, psi, phi):
+    out = np.empty((len(theta), 3, 3))
+    for k in range(len(theta)):
+        out[k] = rotation_matrix(theta[k], psi[k], phi[k])
+    return out
 
 
 def rotation(theta, psi, phi):
-    """``Rz(phi) @ Ry(psi) @ Rx(theta)`` (3, 3); arrays broadcast to (..., 3, 3)."""
+    """:func:`rotation_matrix` for arrays of angles: (..., 3, 3), broadcast."""
     theta, psi, phi = np.broadcast_arrays(*(np.asarray(a, float) for a in (theta, psi, phi)))
-    ct, st, cp, sp, cf, sf = (np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi),
-                              np.cos(phi), np.sin(phi))
-    R = np.empty(theta.shape + (3, 3))
-    R[..., 0, 0] = cf * cp
-    R[..., 0, 1] = cf * sp * st - sf * ct
-    R[..., 0, 2] = cf * sp * ct + sf * st
-    R[..., 1, 0] = sf * cp
-    R[..., 1, 1] = sf * sp * st + cf * ct
-    R[..., 1, 2] = sf * sp * ct - cf * st
-    R[..., 2, 0] = -sp
-    R[..., 2, 1] = cp * st
-    R[..., 2, 2] = cp * ct
-    return R
+    if theta.ndim == 0:
+        return rotation_matrix(float(theta), float(psi), float(phi))
+    R = _rotations(theta.ravel(), psi.ravel(), phi.ravel())
+    return R.reshape(theta.shape + (3, 3))
 
 
 def condition_number(K):
@@ -58,18 +87,21 @@ class CouplingModel:
         Flux density of the array in the magnet frame.
     chunk : int
         Points evaluated per block (bounds memory).
+    filaments : Filaments or None
+        The winding rule; default ``geometry.filaments``. (The continuous-
+        winding reference of :mod:`host.actuator.reference` passes its own.)
     """
 
-    def __init__(self, geometry, field, chunk=400_000):
+    def __init__(self, geometry, field, chunk=400_000, filaments=None):
         self.geometry = geometry
         self.field = field
-        self.chunk = int(chunk)
-        co, fi = geometry.coils, geometry.filaments
-        r = co.inner_radius + (np.arange(fi.radial) + 0.5) * co.bundle_width / fi.radial
-        z = -co.bundle_height / 2 + (np.arange(fi.axial) + 0.5) * co.bundle_height / fi.axial
+        self.chunk = check_int(chunk, "Chunk size", minimum=1)
+        co = geometry.coils
+        fi = self.filaments = filaments or geometry.filaments
+        r, z, weight = fi.nodes(co)
         ang = 2 * np.pi * (np.arange(fi.segments) + 0.5) / fi.segments
         R, Z, A = np.meshgrid(r, z, ang, indexing="ij")
-        share = 1.0 / (fi.radial * fi.axial)  # of one ampere-turn, per loop
+        share = weight[:, :, None, None]  # of one ampere-turn, per loop
         dphi = 2 * np.pi / fi.segments
         #: segment points (S, 3) relative to the coil centre, m
         self.points = np.stack([R * np.cos(A), R * np.sin(A), Z], axis=-1).reshape(-1, 3)
@@ -108,7 +140,7 @@ class CouplingModel:
         # Table builds put every coil at one height: then each filament layer
         # lies in one horizontal plane and a 2D interpolation serves.
         planes = None
-        if M > 64 and np.all(c[:, 2] == c[0, 2]):
+        if (M > 64 or getattr(self.field, "planes_only", False)) and np.all(c[:, 2] == c[0, 2]):
             zs = np.unique(self.points[:, 2])
             planes = [(np.flatnonzero(self.points[:, 2] == z), self.field.plane(c[0, 2] + z))
                       for z in zs]

@@ -24,6 +24,8 @@ millimetres; the second-order error over 0.5 mm is below 0.01 % of ``K``).
 
 import numpy as np
 
+from contract.checks import check_int, check_real
+
 __all__ = ["Simulation", "step_metrics", "GRAVITY"]
 
 GRAVITY = 9.81
@@ -52,17 +54,15 @@ class Simulation:
 
     def __init__(self, geometry, plant, tables, Ts=330e-6, bandwidth=10.0, substeps=4,
                  force_limit=None, k_tolerance=5e-4):
-        if not Ts > 0:
-            raise ValueError(f"Sample time must be a positive number, not {Ts!r}")
-        if not bandwidth > 0:
-            raise ValueError(f"Bandwidth must be a positive number, not {bandwidth!r}")
+        self.Ts = check_real(Ts, "Sample time", minimum=0, above=True)
+        bandwidth = check_real(bandwidth, "Bandwidth", minimum=0, above=True)
+        self.substeps = check_int(substeps, "Substeps", minimum=1)
+        self.force_limit = None if force_limit is None else check_real(
+            force_limit, "Force limit", minimum=0, above=True)
+        self.k_tolerance = check_real(k_tolerance, "K tolerance", minimum=0, above=True)
         self.geometry = geometry
         self.plant = plant
         self.tables = tables
-        self.Ts = float(Ts)
-        self.substeps = int(substeps)
-        self.force_limit = force_limit
-        self.k_tolerance = float(k_tolerance)
         pf = geometry.platform
         self.M = np.array([pf.mass] * 3 + list(pf.inertia))
         wc = 2 * np.pi * bandwidth
@@ -92,7 +92,7 @@ class Simulation:
             return K0
         return self._K + np.tensordot(d, self._K_grad, axes=1)
 
-    def run(self, reference, duration, start):
+    def run(self, reference, duration, start, progress=None):
         """Simulate.
 
         Parameters
@@ -102,6 +102,8 @@ class Simulation:
         duration : float, s
         start : array (6,)
             Initial pose (at rest).
+        progress : callable(int) or None
+            Called with the number of samples done (every 100 samples).
 
         Returns
         -------
@@ -110,6 +112,7 @@ class Simulation:
         asked for, ``realised`` (N, 6) the wrench the plant received,
         ``currents`` peak |ampere-turns| (N,).
         """
+        duration = check_real(duration, "Duration", minimum=0, above=True)
         Ts, sub = self.Ts, self.substeps
         dt = Ts / sub
         n = int(round(duration / Ts))
@@ -152,6 +155,8 @@ class Simulation:
             out["realised"][k] = w
             out["currents"][k] = np.abs(i_applied).max()
             i_applied = i_next
+            if progress and k % 100 == 99:
+                progress(100)
         return out
 
 

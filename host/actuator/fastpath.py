@@ -7,26 +7,10 @@ per-sample time. ``tests/actuator/test_fastpath.py`` holds it to the numpy
 path.
 """
 
-import math
-
 import numpy as np
 from numba import njit
 
-
-@njit(cache=True)
-def _rotation(th, ps, ph):
-    ct, st, cp, sp, cf, sf = math.cos(th), math.sin(th), math.cos(ps), math.sin(ps), math.cos(ph), math.sin(ph)
-    R = np.empty((3, 3))
-    R[0, 0] = cf * cp
-    R[0, 1] = cf * sp * st - sf * ct
-    R[0, 2] = cf * sp * ct + sf * st
-    R[1, 0] = sf * cp
-    R[1, 1] = sf * sp * st + cf * ct
-    R[1, 2] = sf * sp * ct - cf * st
-    R[2, 0] = -sp
-    R[2, 1] = cp * st
-    R[2, 2] = cp * ct
-    return R
+from .coupling import rotation_matrix
 
 
 @njit(cache=True)
@@ -34,7 +18,7 @@ def columns_3d(pose, centres, com_m, centre, start, a_in, a_out, m, inv_tau, inv
                off, ncol, nrow2, ncol2, swap_off, layer_size, layers, cover, gap0, ginv,
                quad, signs):
     """``K^T`` (n, 6) at ``pose`` from 3D tables."""
-    R = _rotation(pose[3], pose[4], pose[5])
+    R = rotation_matrix(pose[3], pose[4], pose[5])
     n = centres.shape[0]
     out = np.empty((n, 6))
     rw = np.empty(3)

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from contract.checks import check_real, is_real
+
 __all__ = ["GridSpec", "FieldGrid", "default_cache_dir"]
 
 
@@ -59,14 +61,17 @@ class GridSpec:
     nominal_airgap: float = 0.001
 
     def __post_init__(self):
-        for name, v in (("Grid spacing in x-y", self.spacing_xy), ("Grid spacing in z", self.spacing_z),
-                        ("Grid reach", self.reach), ("Nominal airgap", self.nominal_airgap)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
-                raise ValueError(f"{name} must be a positive number, not {v!r}")
+        check_real(self.spacing_xy, "Grid spacing in x-y", minimum=0, above=True)
+        check_real(self.spacing_z, "Grid spacing in z", minimum=0, above=True)
+        check_real(self.reach, "Grid reach", minimum=0, above=True)
+        check_real(self.nominal_airgap, "Nominal airgap", minimum=0, above=True)
+        rule = "Airgap range must be 0 < low < high around the nominal airgap"
+        if not isinstance(self.airgap_range, tuple) or len(self.airgap_range) != 2 \
+                or not all(is_real(v) for v in self.airgap_range):
+            raise TypeError(f"{rule}, not {self.airgap_range!r}")
         lo, hi = self.airgap_range
         if not 0 < lo < hi or not lo <= self.nominal_airgap <= hi:
-            raise ValueError(f"Airgap range must be 0 < low < high around the nominal airgap, "
-                             f"not {self.airgap_range!r}")
+            raise ValueError(f"{rule}, not {self.airgap_range!r}")
 
 
 class FieldGrid:
@@ -79,6 +84,13 @@ class FieldGrid:
     cache_dir : path or None
         Where to keep the computed grid, keyed by the geometry and the spec;
         ``None`` uses :func:`default_cache_dir`; ``False`` disables caching.
+    progress : callable(int) or None
+        Called with the number of grid planes done while the grid is computed
+        (``planes`` of them; not called when it comes from the cache).
+    z_levels : sequence of float or None, m
+        Heights of the grid planes instead of the evenly spaced ones that
+        ``spec`` gives (then only :meth:`plane` at exactly those heights is
+        meaningful; the continuous-winding reference uses this).
 
     Attributes
     ----------
@@ -88,18 +100,30 @@ class FieldGrid:
     B : ndarray (nx, ny, nz, 3), T, float32
     """
 
-    def __init__(self, geometry, spec=None, cache_dir=None):
+    def __init__(self, geometry, spec=None, cache_dir=None, progress=None, z_levels=None):
+        from .geometry import Geometry
+
+        if not isinstance(geometry, Geometry):
+            raise TypeError(f"Geometry must be a Geometry, not {geometry!r}")
+        if spec is not None and not isinstance(spec, GridSpec):
+            raise TypeError(f"Grid spec must be a GridSpec, not {spec!r}")
         self.geometry = geometry
         self.spec = spec = spec or GridSpec()
         ma, co, fi = geometry.magnets, geometry.coils, geometry.filaments
         half = ma.pole_pitch / 2
         self.m_xy = max(1, int(np.ceil(half / spec.spacing_xy - 1e-9)))
         hxy = half / self.m_xy
-        layer = co.bundle_height / fi.axial
-        m_z = max(1, int(np.ceil(layer / spec.spacing_z - 1e-9)))
-        hz = layer / m_z
+        heights = np.sort(fi.nodes(co)[1])
+        steps = np.diff(heights)
+        if len(steps) and np.allclose(steps, steps[0], rtol=1e-9):
+            # Evenly spaced filament layers (midpoint rule, or Gauss-Legendre
+            # of order 2 or 3) all fall on grid planes at the nominal airgap.
+            m_z = max(1, int(np.ceil(steps[0] / spec.spacing_z - 1e-9)))
+            hz = steps[0] / m_z
+        else:
+            hz = spec.spacing_z
         # Filament layer closest to the magnets at the nominal airgap.
-        z_top = -(spec.nominal_airgap + co.cover + layer / 2)
+        z_top = -(spec.nominal_airgap + co.cover + co.bundle_height / 2) + heights[-1]
         lo, hi = spec.airgap_range
         tilt_margin = 2 * hz
         z_min = -(hi + co.cover + co.bundle_height) - tilt_margin
@@ -107,6 +131,9 @@ class FieldGrid:
         k_hi = int(np.floor((z_max - z_top) / hz))
         k_lo = int(np.ceil((z_min - z_top) / hz))
         self.z_levels = z_top + hz * np.arange(k_lo, k_hi + 1)
+        if z_levels is not None:
+            self.z_levels = np.asarray(sorted(float(z) for z in z_levels))
+            hz = float("nan")
         c = ma.centre
         self.half_poles = ((ma.poles[0] - 1) * self.m_xy, (ma.poles[1] - 1) * self.m_xy)
         kx = self.half_poles[0] + int(np.ceil(spec.reach / hxy))
@@ -115,7 +142,8 @@ class FieldGrid:
         self.origin = np.array([c[0] - kx * hxy, c[1] - ky * hxy, self.z_levels[0]])
         self.spacing = np.array([hxy, hxy, hz])
         self.shape = (2 * kx + 1, 2 * ky + 1, len(self.z_levels))
-        key = geometry.key("field", spec.__dict__)
+        key = geometry.key("field", spec.__dict__,
+                           None if z_levels is None else [round(z, 12) for z in self.z_levels])
         if cache_dir is None:
             cache_dir = default_cache_dir()
         path = Path(cache_dir) / f"field-{key}.npy" if cache_dir is not False else None
@@ -126,7 +154,7 @@ class FieldGrid:
                 self._prepare()
                 self.from_cache = True
                 return
-        self.B = self._compute()
+        self.B = self._compute(progress)
         self.from_cache = False
         if path is not None:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -159,7 +187,12 @@ class FieldGrid:
         bottom = full_x[:, :0:-1] * py
         return np.concatenate([bottom, full_x], axis=1)
 
-    def _compute(self):
+    @property
+    def planes(self):
+        """Number of horizontal grid planes (the unit of ``progress``)."""
+        return self.shape[2]
+
+    def _compute(self, progress=None):
         ma = self.geometry.magnets
         br, w, d, hgt = ma.remanence, ma.main_width, ma.halbach_width, ma.height
         kx, ky = self.k
@@ -199,6 +232,8 @@ class FieldGrid:
                     b = qy - ky - off
                     total += (sign * s) * acc[:, b:b + 2 * ky + 1]
             out[:, :, iz, :] = total
+            if progress:
+                progress(1)
         return out
 
     # -- evaluation -----------------------------------------------------------------------
@@ -209,10 +244,6 @@ class FieldGrid:
         self._strides = np.array([ny * nz, nz, 1])
         self._inv = 1.0 / self.spacing
         self._hi = np.array([nx - 1, ny - 1, nz - 1])
-
-    def nodes(self, axis):
-        """Node coordinates along ``axis`` (0, 1, 2), m."""
-        return self.origin[axis] + self.spacing[axis] * np.arange(self.shape[axis])
 
     def __call__(self, points):
         """Trilinear interpolation of B at ``points`` (..., 3) in the magnet frame, T.

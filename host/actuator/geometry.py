@@ -33,18 +33,22 @@ import json
 
 import numpy as np
 
-__all__ = ["MagnetArray", "CoilArray", "Filaments", "Platform", "Geometry", "prototype"]
+from contract.checks import check_choice, check_int, check_real, is_int
+
+__all__ = ["MagnetArray", "CoilArray", "Filaments", "Platform", "Geometry", "prototype",
+           "BARE_PLATFORM", "LEVITATED_PLATFORM"]
 
 
 def _positive(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) \
-            or value <= 0:
-        raise ValueError(f"{name} must be a positive number, not {value!r}")
+    return check_real(value, name, minimum=0, above=True)
 
 
-def _count(name, value, minimum=1):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer of at least {minimum}, not {value!r}")
+def _pair(name, value, minimum, rule):
+    """A pair of integers of at least ``minimum`` (TypeError / ValueError)."""
+    if not isinstance(value, tuple) or len(value) != 2 or not all(is_int(n) for n in value):
+        raise TypeError(f"{name} must be {rule}, not {value!r}")
+    if any(n < minimum for n in value):
+        raise ValueError(f"{name} must be {rule}, not {value!r}")
 
 
 @dataclass(frozen=True)
@@ -77,11 +81,7 @@ class MagnetArray:
     remanence: float = 1.3
 
     def __post_init__(self):
-        if (not isinstance(self.poles, tuple) or len(self.poles) != 2):
-            raise ValueError(f"Poles must be a pair of integers of at least 2, not {self.poles!r}")
-        for n in self.poles:
-            if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
-                raise ValueError(f"Poles must be a pair of integers of at least 2, not {self.poles!r}")
+        _pair("Poles", self.poles, 2, "a pair of integers of at least 2")
         _positive("Pole pitch", self.pole_pitch)
         _positive("Halbach magnet width", self.halbach_width)
         _positive("Magnet height", self.height)
@@ -143,29 +143,62 @@ class MagnetArray:
 
 @dataclass(frozen=True)
 class Filaments:
-    """How a coil's winding cross-section is cut into filament loops.
+    """How a coil's winding cross-section is integrated: filament loops at the
+    nodes of a product rule in radius and height.
+
+    The current density is uniform over the rectangular cross-section, so the
+    force per ampere-turn is the cross-section average of the loop force; each
+    loop carries its rule weight of the ampere-turns. ``rule="gauss"``
+    (Gauss-Legendre in both directions, the default) converges far faster
+    than the midpoint rule: the convergence study in ``docs/actuator.md``
+    (``python -m host.actuator.reference``) chose 10 x 3 nodes and 48 points
+    per loop, each within 1e-4 of the continuous winding, where the earlier
+    5 x 3 midpoint bundle was 0.25-0.35 % low.
 
     Parameters
     ----------
     radial, axial : int
-        Filament loops across the bundle width and height (uniform current
-        density: each loop carries ``1 / (radial * axial)`` of the ampere-turns).
+        Nodes across the bundle width and height.
     segments : int
-        Straight segments per loop; a multiple of 8 keeps the loop symmetric
-        under the mirrors and quarter turns that the look-up tables use.
+        Points per loop (midpoint rule on the exact circle, which for a
+        periodic integrand converges fast); a multiple of 8 keeps the loop
+        symmetric under the mirrors and quarter turns that the look-up
+        tables use.
+    rule : {"gauss", "midpoint"}
+        ``"midpoint"``: equal loops at the centres of equal cells (the model
+        before the convergence study, kept to reproduce its figures).
     """
 
-    radial: int = 5
+    radial: int = 10
     axial: int = 3
     segments: int = 48
+    rule: str = "gauss"
 
     def __post_init__(self):
-        _count("Radial filament count", self.radial)
-        _count("Axial filament count", self.axial)
-        if isinstance(self.segments, bool) or not isinstance(self.segments, (int, np.integer)) \
-                or self.segments < 8 or self.segments % 8:
-            raise ValueError(f"Segments per loop must be a positive multiple of 8, "
-                             f"not {self.segments!r}")
+        check_int(self.radial, "Radial filament count", minimum=1)
+        check_int(self.axial, "Axial filament count", minimum=1)
+        rule = f"Segments per loop must be a positive multiple of 8, not {self.segments!r}"
+        if not is_int(self.segments):
+            raise TypeError(rule)
+        if self.segments < 8 or self.segments % 8:
+            raise ValueError(rule)
+        check_choice(self.rule, "Filament rule", ("gauss", "midpoint"))
+
+    def _unit(self, n):
+        """Nodes on [0, 1] and weights summing to 1."""
+        if self.rule == "gauss":
+            x, w = np.polynomial.legendre.leggauss(n)
+            return (x + 1) / 2, w / 2
+        return (np.arange(n) + 0.5) / n, np.full(n, 1.0 / n)
+
+    def nodes(self, coils):
+        """Loop radii (radial,), heights (axial,) relative to the coil centre, m,
+        and the share of one ampere-turn of each loop (radial, axial)."""
+        xr, wr = self._unit(self.radial)
+        xz, wz = self._unit(self.axial)
+        radii = coils.inner_radius + xr * coils.bundle_width
+        heights = (xz - 0.5) * coils.bundle_height
+        return radii, heights, wr[:, None] * wz[None, :]
 
 
 @dataclass(frozen=True)
@@ -197,16 +230,12 @@ class CoilArray:
     cover: float = 0.0002
 
     def __post_init__(self):
-        if not isinstance(self.counts, tuple) or len(self.counts) != 2 or any(
-                isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1
-                for n in self.counts):
-            raise ValueError(f"Coil counts must be a pair of positive integers, not {self.counts!r}")
+        _pair("Coil counts", self.counts, 1, "a pair of positive integers")
         _positive("Coil pitch", self.pitch)
         _positive("Coil outer diameter", self.outer_diameter)
         _positive("Coil bundle width", self.bundle_width)
         _positive("Coil bundle height", self.bundle_height)
-        if self.cover < 0:
-            raise ValueError(f"Coil cover must be a non-negative number, not {self.cover!r}")
+        check_real(self.cover, "Coil cover", minimum=0)
         if 2 * self.bundle_width >= self.outer_diameter:
             raise ValueError(f"Coil bundle width must be less than half the outer diameter "
                              f"{self.outer_diameter!r}, not {self.bundle_width!r}")
@@ -238,6 +267,9 @@ class CoilArray:
 class Platform:
     """Rigid-body data of the levitated platform.
 
+    The thesis gives two configurations (see ``BARE_PLATFORM`` and
+    ``LEVITATED_PLATFORM``); the default is the levitated one of table 7.2.
+
     Parameters
     ----------
     mass : float, kg
@@ -250,15 +282,28 @@ class Platform:
     """
 
     mass: float = 20.5
-    inertia: tuple = (0.2, 0.2, 0.4)
+    inertia: tuple = (0.2 * 20.5 / 13.7, 0.2 * 20.5 / 13.7, 0.4 * 20.5 / 13.7)
     com_height: float = 0.020
 
     def __post_init__(self):
         _positive("Platform mass", self.mass)
         if not isinstance(self.inertia, tuple) or len(self.inertia) != 3:
-            raise ValueError(f"Inertia must be three positive numbers, not {self.inertia!r}")
+            raise TypeError(f"Inertia must be three positive numbers, not {self.inertia!r}")
         for j in self.inertia:
             _positive("Inertia", j)
+        check_real(self.com_height, "Centre of mass height")
+
+
+#: The platform alone (magnets, glue, honeycomb): 13.7 kg and 0.2 / 0.2 /
+#: 0.4 kg m^2, the pair ch. 7.4.3 gives for the closed-loop step tests, which
+#: ran before the manipulator was mounted (ch. 7.5).
+BARE_PLATFORM = Platform(mass=13.7, inertia=(0.2, 0.2, 0.4))
+
+#: Platform, manipulator and electronics: 20.5 kg (table 7.2). The thesis
+#: gives no inertia for it; this scales the bare platform's by the mass ratio
+#: 20.5 / 13.7 (assumed: the added 6.8 kg has the platform's radius of
+#: gyration), 0.299 / 0.299 / 0.599 kg m^2.
+LEVITATED_PLATFORM = Platform()
 
 
 @dataclass(frozen=True)
@@ -269,6 +314,13 @@ class Geometry:
     coils: CoilArray = field(default_factory=CoilArray)
     filaments: Filaments = field(default_factory=Filaments)
     platform: Platform = field(default_factory=Platform)
+
+    def __post_init__(self):
+        for name, cls in (("magnets", MagnetArray), ("coils", CoilArray),
+                          ("filaments", Filaments), ("platform", Platform)):
+            value = getattr(self, name)
+            if not isinstance(value, cls):
+                raise TypeError(f"Geometry {name} must be a {cls.__name__}, not {value!r}")
 
     def com_magnet_frame(self):
         """Centre of mass in the magnet frame (3,), m."""

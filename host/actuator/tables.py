@@ -38,9 +38,13 @@ are followed per coil.
 """
 
 import math
+import time
 from pathlib import Path
 
 import numpy as np
+
+from contract.checks import check_int, check_real
+from .coupling import rotation, rotation_matrix
 
 __all__ = ["TableSpec", "LookupTables", "build_tables", "table_entries", "fold"]
 
@@ -73,19 +77,17 @@ class TableSpec:
 
     def __init__(self, spacing=0.0005, depth_in=1.5, depth_out=2.0, gain_airgaps=11,
                  gain_stride=4, layers=1, layer_range=(0.0005, 0.003)):
-        for name, v in (("Table spacing", spacing), ("Table depth inside", depth_in),
-                        ("Table depth outside", depth_out)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
-                raise ValueError(f"{name} must be a positive number, not {v!r}")
-        if isinstance(gain_airgaps, bool) or not isinstance(gain_airgaps, int) or gain_airgaps < 2:
-            raise ValueError(f"Gain airgap count must be an integer of at least 2, "
-                             f"not {gain_airgaps!r}")
-        if isinstance(gain_stride, bool) or not isinstance(gain_stride, int) or gain_stride < 1:
-            raise ValueError(f"Gain stride must be a positive integer, not {gain_stride!r}")
-        if isinstance(layers, bool) or not isinstance(layers, int) or layers < 1:
-            raise ValueError(f"Table layers must be a positive integer, not {layers!r}")
-        lo, hi = layer_range
-        if layers > 1 and not 0 < lo < hi:
+        spacing = check_real(spacing, "Table spacing", minimum=0, above=True)
+        depth_in = check_real(depth_in, "Table depth inside", minimum=0, above=True)
+        depth_out = check_real(depth_out, "Table depth outside", minimum=0, above=True)
+        gain_airgaps = check_int(gain_airgaps, "Gain airgap count", minimum=2)
+        gain_stride = check_int(gain_stride, "Gain stride", minimum=1)
+        layers = check_int(layers, "Table layers", minimum=1)
+        if not isinstance(layer_range, tuple) or len(layer_range) != 2:
+            raise TypeError(f"Layer range must be a pair of numbers, not {layer_range!r}")
+        lo = check_real(layer_range[0], "Layer range low", minimum=0, above=True)
+        hi = check_real(layer_range[1], "Layer range high", minimum=0, above=True)
+        if layers > 1 and not lo < hi:
             raise ValueError(f"Layer range must be 0 < low < high, not {layer_range!r}")
         self.layers = layers
         self.layer_range = (float(lo), float(hi))
@@ -160,11 +162,18 @@ def build_tables(model, spec=None, airgap=None, progress=None, workers=1):
         Processes that share the work (forked; the field grid is shared, not
         copied).
 
+    The result's ``build_s`` is the wall-clock time of the build (kept by
+    :meth:`LookupTables.save`).
+
     Returns
     -------
     LookupTables
     """
+    t0 = time.perf_counter()
+    if spec is not None and not isinstance(spec, TableSpec):
+        raise TypeError(f"Table spec must be a TableSpec, not {spec!r}")
     spec = spec or TableSpec()
+    workers = check_int(workers, "Workers", minimum=1)
     geometry = model.geometry
     airgap = model.field.spec.nominal_airgap if airgap is None else airgap
     L = _layout(geometry, spec)
@@ -207,9 +216,11 @@ def build_tables(model, spec=None, airgap=None, progress=None, workers=1):
         for job in jobs:
             store(job, *model.local(job[3]))
     if spec.layers > 1:
-        return LookupTables(geometry, L, tables, layer_gaps, np.ones((len(layer_gaps), 6)),
-                            airgap, spec, key=model.geometry.key(
-                                "tables", spec.as_dict(), model.field.spec.__dict__, airgap))
+        tab = LookupTables(geometry, L, tables, layer_gaps, np.ones((len(layer_gaps), 6)),
+                           airgap, spec, key=model.geometry.key(
+                               "tables", spec.as_dict(), model.field.spec.__dict__, airgap))
+        tab.build_s, tab.build_workers = time.perf_counter() - t0, workers
+        return tab
     pos = _positions(L, _coil_z(geometry, airgap))
     # z gains from the interior cell at several airgaps.
     lo, hi = model.field.spec.airgap_range
@@ -229,9 +240,11 @@ def build_tables(model, spec=None, airgap=None, progress=None, workers=1):
                 gains[gi, list(comps)] = float(np.sum(v[:, comps] * ref[:, comps])) / den
         if progress:
             progress(len(q))
-    return LookupTables(geometry, L, tables, gaps, gains, airgap, spec,
-                        key=model.geometry.key("tables", spec.as_dict(), model.field.spec.__dict__,
-                                               airgap))
+    tab = LookupTables(geometry, L, tables, gaps, gains, airgap, spec,
+                       key=model.geometry.key("tables", spec.as_dict(), model.field.spec.__dict__,
+                                              airgap))
+    tab.build_s, tab.build_workers = time.perf_counter() - t0, workers
+    return tab
 
 
 def table_entries(geometry, spec=None):
@@ -274,6 +287,9 @@ class LookupTables:
         self.airgap = float(airgap)
         self.spec = spec
         self.key = key
+        #: Wall-clock seconds and processes of the build (``None`` if unknown).
+        self.build_s = None
+        self.build_workers = 0
         # One flat array: a zero block, then interior, side, corner; then the same
         # with x and y components swapped (the diagonal fold costs no work then).
         nl = tables["interior"].shape[0]
@@ -351,7 +367,9 @@ class LookupTables:
         np.savez(path, interior=self.tables["interior"], side=self.tables["side"],
                  corner=self.tables["corner"], gaps=self.gaps, gains=self.gains,
                  airgap=self.airgap, spec=np.array(repr(self.spec.as_dict())),
-                 key=np.array(self.key), geometry=np.array(self.geometry.key()))
+                 key=np.array(self.key), geometry=np.array(self.geometry.key()),
+                 build_s=np.nan if self.build_s is None else self.build_s,
+                 build_workers=self.build_workers)
         return path
 
     @classmethod
@@ -370,18 +388,13 @@ class LookupTables:
                 raise ValueError(f"Tables in {str(path)!r} were built for another geometry")
             spec = TableSpec(**ast.literal_eval(str(f["spec"])))
             tables = {k: f[k].copy() for k in ("interior", "side", "corner")}
-            return cls(geometry, _layout(geometry, spec), tables, f["gaps"].copy(),
-                       f["gains"].copy(), float(f["airgap"]), spec, str(f["key"]))
+            tab = cls(geometry, _layout(geometry, spec), tables, f["gaps"].copy(),
+                      f["gains"].copy(), float(f["airgap"]), spec, str(f["key"]))
+            if "build_s" in f and np.isfinite(f["build_s"]):
+                tab.build_s, tab.build_workers = float(f["build_s"]), int(f["build_workers"])
+            return tab
 
     # -- coupling ------------------------------------------------------------------------
-
-    def _rotation(self, pose):
-        x, y, z, th, ps, ph = pose
-        ct, st, cp, sp, cf, sf = (math.cos(th), math.sin(th), math.cos(ps), math.sin(ps),
-                                  math.cos(ph), math.sin(ph))
-        return np.array([[cf * cp, cf * sp * st - sf * ct, cf * sp * ct + sf * st],
-                         [sf * cp, sf * sp * st + cf * ct, sf * sp * ct - cf * st],
-                         [-sp, cp * st, cp * ct]])
 
     def local(self, cm):
         """Table coupling ``(kf, kt')`` (..., 3) for coil centres ``cm`` (..., 3) in the
@@ -394,11 +407,7 @@ class LookupTables:
         L = self.layout
         u = cm[..., 0] - self.centre[0]
         v = cm[..., 1] - self.centre[1]
-        au = np.abs(u)
-        av = np.abs(v)
-        sw = av > au
-        uf = np.maximum(au, av)
-        vf = np.minimum(au, av)
+        uf, vf, mx, my, sw = fold(u, v)
         a_in, m = L["a_in"], L["m"]
         pu = (uf - L["start"]) * self._inv_tau
         pv = (vf - L["start"]) * self._inv_tau
@@ -433,12 +442,12 @@ class LookupTables:
             w8 = np.concatenate([w, w * lam], axis=-1).astype(np.float32)
             val = np.einsum("...k,...kc->...c", w8, Q)  # float32 throughout: fast
             par = (kv * ~corner + ku * inner) & 1
-            code = (u < 0) + 2 * (v < 0) + 4 * sw + 8 * par
+            code = mx + 2 * my + 4 * sw + 8 * par
             return val * np.take(self._signs, code, axis=0)
         Q = np.take(self._quad, base, axis=0).reshape(base.shape + (4, 6))
         val = np.einsum("...k,...kc->...c", w, Q)
         par = (kv * ~corner + ku * inner) & 1
-        code = (u < 0) + 2 * (v < 0) + 4 * sw + 8 * par
+        code = mx + 2 * my + 4 * sw + 8 * par
         gi = ((self._g_zero - cm[..., 2]) * self._g_scale).astype(np.intp)
         gi = np.minimum(np.maximum(gi, 0), self._gmax)
         val *= np.take(self._signs, code, axis=0)
@@ -447,7 +456,7 @@ class LookupTables:
 
     def _columns(self, pose):
         """``K^T`` (n, 6) at ``pose``: the per-sample work of the commutation."""
-        R = self._rotation(pose)
+        R = rotation_matrix(float(pose[3]), float(pose[4]), float(pose[5]))
         rw = self.centres - (float(pose[0]) + self.com_m[0], float(pose[1]) + self.com_m[1],
                              float(pose[2]) + self.com_m[2])
         cm = rw @ R + self.com_m
@@ -476,7 +485,7 @@ class LookupTables:
 
     def currents_numpy(self, pose, wrench):
         """:meth:`currents` in numpy, the reference the compiled path is held to."""
-        Kt = self._columns(pose)
+        Kt = self.K(pose).T
         return Kt @ np.linalg.solve(Kt.T @ Kt, wrench)
 
     def _fast_args(self):
@@ -496,8 +505,6 @@ class LookupTables:
     def K_batch(self, poses):
         """Coupling matrices (P, 6, n) for poses (P, 6)."""
         poses = np.asarray(poses, float)
-        from .coupling import rotation
-
         R = rotation(poses[:, 3], poses[:, 4], poses[:, 5])  # (P, 3, 3)
         com_w = poses[:, :3] + self.com_m
         cm = self.com_m + np.einsum("pnj,pji->pni", self.centres[None] - com_w[:, None], R)

@@ -12,6 +12,8 @@ hotspot inside the winding from the 1D conduction solutions
 
 from dataclasses import dataclass, fields
 
+from contract.checks import check_bool, check_real
+
 __all__ = ["ThermalNetwork"]
 
 
@@ -37,8 +39,10 @@ class ThermalNetwork:
     def __post_init__(self):
         for f in fields(self):
             v = getattr(self, f.name)
-            if f.name != "T_amb" and not (isinstance(v, (int, float)) and v > 0):
-                raise ValueError(f"Thermal parameter {f.name} must be a positive number, not {v!r}")
+            if f.name == "T_amb":
+                check_real(v, "Ambient temperature", minimum=-273.15)
+            else:
+                check_real(v, f"Thermal parameter {f.name}", minimum=0, above=True)
 
     def resistances(self):
         """The fourteen resistances of eqs. 2.107-2.117 and R1-R3, K/W."""
@@ -79,8 +83,8 @@ class ThermalNetwork:
         dict
             ``Q1, Q2, Q3, T_ct, T_cb, T_ci, T_co, T_hot_y, T_hot_x, T_hot``.
         """
-        if not (isinstance(power, (int, float)) and power >= 0):
-            raise ValueError(f"Power must be a non-negative number, not {power!r}")
+        check_real(power, "Power", minimum=0)
+        check_bool(lateral, "Lateral")
         s, r, P = self, self.resistances(), float(power)
         R1, R2, R3 = r["R1"], r["R2"], r["R3"]
         if lateral:

@@ -3,12 +3,16 @@ keep the whole area's tests within a couple of minutes on two cores."""
 
 import pytest
 
-from host.actuator import CouplingModel, FieldGrid, GridSpec, TableSpec, build_tables, prototype
+from host.actuator import (CouplingModel, FieldGrid, Filaments, Geometry, GridSpec, TableSpec,
+                           build_tables)
 
 
 @pytest.fixture(scope="session")
 def geometry():
-    return prototype()
+    # Gauss-Legendre 5 x 3 instead of the production 10 x 3: half the points,
+    # so the table fixtures build as fast as before; the production rule is
+    # held to the continuous winding on its own (test_reference).
+    return Geometry(filaments=Filaments(radial=5, axial=3, segments=48))
 
 
 @pytest.fixture(scope="session")
@@ -27,3 +31,8 @@ def gain_tables(model):
 @pytest.fixture(scope="session")
 def layered_tables(model):
     return build_tables(model, TableSpec(spacing=0.002, layers=3, layer_range=(0.001, 0.002)))
+
+
+def pytest_configure(config):
+    # Known without xdist too (``-p no:xdist``), so the mark is no warning there.
+    config.addinivalue_line("markers", "xdist_group(name): run these tests on one xdist worker")

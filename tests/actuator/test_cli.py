@@ -14,10 +14,13 @@ def test_actuator_command_parses_its_options():
 
 def test_benchmark_documents_exactly_the_issue_keys():
     keys = ["peak_force_error_pct", "rms_force_error_pct", "peak_torque_error_nm",
-            "commutation_us_median", "batch_poses_per_s", "table_build_s",
-            "cross_coupling_pct", "max_condition_number"]
+            "model_peak_force_error_pct", "model_rms_force_error_pct",
+            "model_peak_torque_error_nm", "commutation_us_median", "batch_poses_per_s",
+            "table_build_s", "table_build_workers", "cross_coupling_pct", "max_condition_number"]
     import inspect
 
     src = inspect.getsource(bench.measure)
     assert [k for k in keys if f'"{k}"' in src] == keys
-    assert src.count('": round(') == len(keys)
+    assert src.count('": round(') == len(keys) - 1  # the worker count is an int
+    doc = " ".join(bench.__doc__.split())
+    assert all(f"``{k}``" in doc for k in keys)

@@ -1,12 +1,16 @@
 """The direct model against magpylib's own force and torque, and against the
-flux linkage (virtual work, eq. 2.45) and the thesis' back-EMF."""
+flux linkage (virtual work, eq. 2.45) and the thesis' back-EMF.
+
+(These compare on the model's own filaments: they check the Lorentz sum, the
+grid and the frames. Whether those filaments represent the continuous
+winding is ``test_reference.py``.)"""
 
 import magpylib
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from host.actuator import back_emf, condition_number, flux_linkage, rotation
+from host.actuator import back_emf, condition_number, rotation
 
 
 def _array_at(model, pose):
@@ -21,13 +25,32 @@ def _array_at(model, pose):
 
 
 def _coil_loops(model, k):
-    co, fi = model.geometry.coils, model.geometry.filaments
-    r = co.inner_radius + (np.arange(fi.radial) + 0.5) * co.bundle_width / fi.radial
-    z = -co.bundle_height / 2 + (np.arange(fi.axial) + 0.5) * co.bundle_height / fi.axial
+    r, z, w = model.filaments.nodes(model.geometry.coils)
     c = model.centres[k]
     return magpylib.Collection(*[
-        magpylib.current.Circle(current=1 / (fi.radial * fi.axial), diameter=2 * ri,
-                                position=c + [0, 0, zi]) for ri in r for zi in z])
+        magpylib.current.Circle(current=w[i, j], diameter=2 * r[i], position=c + [0, 0, z[j]])
+        for i in range(len(r)) for j in range(len(z))])
+
+
+def flux_linkage(geometry, coil_centre_m, n_r=40, n_phi=40):
+    """Flux of the array through one coil per turn, averaged over its filaments
+    with their weights, Wb (magpylib's field, no grid)."""
+    radii, zs, weight = geometry.filaments.nodes(geometry.coils)
+    col = geometry.magnets.magpylib_collection()
+    # Midpoint rule in r on [0, rmax], the enclosed flux interpolated at each loop.
+    edges = np.linspace(0, radii.max(), n_r + 1)
+    rm = 0.5 * (edges[1:] + edges[:-1])
+    ph = 2 * np.pi * (np.arange(n_phi) + 0.5) / n_phi
+    Rm, Ph = np.meshgrid(rm, ph, indexing="ij")
+    c = np.asarray(coil_centre_m, float)
+    total = 0.0
+    for j, z in enumerate(zs):
+        pts = np.stack([c[0] + Rm * np.cos(Ph), c[1] + Rm * np.sin(Ph),
+                        np.full(Rm.shape, c[2] + z)], axis=-1).reshape(-1, 3)
+        Bz = col.getB(pts)[:, 2].reshape(Rm.shape)
+        cum = np.concatenate([[0.0], np.cumsum(Bz.mean(axis=1) * 2 * np.pi * rm * np.diff(edges))])
+        total += sum(weight[i, j] * np.interp(r, edges, cum) for i, r in enumerate(radii))
+    return total
 
 
 @pytest.mark.parametrize("pose, coils", [
@@ -70,8 +93,7 @@ def test_force_is_the_gradient_of_the_flux_linkage(model):
     for axis in (0, 1):
         e = np.zeros(3)
         e[axis] = h
-        d = (flux_linkage(g, c + e, n_r=40, n_phi=40)
-             - flux_linkage(g, c - e, n_r=40, n_phi=40)) / (2 * h)
+        d = (flux_linkage(g, c + e) - flux_linkage(g, c - e)) / (2 * h)
         assert -d == pytest.approx(kf[0, axis], rel=0.02, abs=0.02 * np.abs(kf).max())
 
 

@@ -25,7 +25,8 @@ def test_field_grid_is_cached_by_geometry_and_reloads_identically(geometry, tmp_
 def test_filament_layers_fall_on_grid_planes_at_the_nominal_airgap(model):
     co, fi = model.geometry.coils, model.geometry.filaments
     g0 = model.field.spec.nominal_airgap
-    layers = -(g0 + co.cover + (np.arange(fi.axial) + 0.5) * co.bundle_height / fi.axial)
+    layers = -(g0 + co.cover + co.bundle_height / 2) + fi.nodes(co)[1]
+    assert len(layers) == 3  # Gauss-Legendre 3: evenly spaced, so all three can
     z = model.field.z_levels
     assert all(np.min(np.abs(z - lz)) < 1e-12 for lz in layers)
 

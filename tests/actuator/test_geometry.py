@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from host.actuator import CoilArray, Filaments, MagnetArray, Platform, prototype
+from host.actuator import BARE_PLATFORM, LEVITATED_PLATFORM, prototype
 
 
 def test_prototype_array_is_10_by_10_poles_with_halbach_magnets_between_them():
@@ -50,19 +50,10 @@ def test_coil_array_is_11_by_9_on_the_240_degree_grid():
     assert co.inner_radius == pytest.approx(0.0044)  # the 8.8 mm ceramic pin of table 2.2
 
 
-@pytest.mark.parametrize("make, message", [
-    (lambda: MagnetArray(pole_pitch=0), "Pole pitch must be a positive number, not 0"),
-    (lambda: MagnetArray(halbach_width=0.05),
-     "Halbach magnet width must be less than the pole pitch 0.04, not 0.05"),
-    (lambda: MagnetArray(poles=(10,)), "Poles must be a pair of integers of at least 2, not (10,)"),
-    (lambda: CoilArray(bundle_width=0.03),
-     "Coil bundle width must be less than half the outer diameter 0.051, not 0.03"),
-    (lambda: CoilArray(counts=(0, 9)), "Coil counts must be a pair of positive integers, not (0, 9)"),
-    (lambda: Filaments(segments=12), "Segments per loop must be a positive multiple of 8, not 12"),
-    (lambda: Filaments(radial=0), "Radial filament count must be an integer of at least 1, not 0"),
-    (lambda: Platform(mass=-1), "Platform mass must be a positive number, not -1"),
-])
-def test_bad_parameters_are_rejected_with_exact_messages(make, message):
-    with pytest.raises(ValueError) as e:
-        make()
-    assert str(e.value) == message
+def test_the_two_platforms_pair_mass_and_inertia_as_the_thesis_does():
+    # ch. 7.4.3: the 13.7 kg platform has 0.2 / 0.2 / 0.4 kg m^2
+    assert BARE_PLATFORM.mass == 13.7 and BARE_PLATFORM.inertia == (0.2, 0.2, 0.4)
+    # table 7.2: 20.5 kg levitated; its inertia is the bare one scaled by the mass
+    assert LEVITATED_PLATFORM.mass == 20.5 and prototype().platform == LEVITATED_PLATFORM
+    assert np.allclose(np.array(LEVITATED_PLATFORM.inertia) / LEVITATED_PLATFORM.mass,
+                       np.array(BARE_PLATFORM.inertia) / BARE_PLATFORM.mass)

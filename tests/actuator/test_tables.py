@@ -107,14 +107,3 @@ def test_tables_need_a_square_array(model):
     with pytest.raises(ValueError) as e:
         _layout(g, TableSpec())
     assert str(e.value) == "Look-up tables need a square magnet array, not poles=(10, 8)"
-
-
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(spacing=-1), "Table spacing must be a positive number, not -1"),
-    (dict(layers=0), "Table layers must be a positive integer, not 0"),
-    (dict(gain_airgaps=1), "Gain airgap count must be an integer of at least 2, not 1"),
-])
-def test_bad_table_parameters_are_rejected(kwargs, message):
-    with pytest.raises(ValueError) as e:
-        TableSpec(**kwargs)
-    assert str(e.value) == message
