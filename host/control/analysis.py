@@ -151,3 +151,12 @@ def strongest_line(freq, amp, fmin=500.0, floor_band=400.0):
     if ratio[i] > best[1]:
         best = (float(freq[idx[i]]), float(ratio[i]))
     return best
+
+
+def rms_above(x, fs, f_cut=500.0):
+    """RMS of ``x`` above ``f_cut`` (Hz): the chattering, apart from the smooth
+    tracking error (an ideal high-pass by FFT)."""
+    x = np.asarray(x, dtype=float)
+    X = np.fft.rfft(x - x.mean())
+    X[np.fft.rfftfreq(x.size, 1 / fs) < f_cut] = 0
+    return float(np.sqrt(np.mean(np.fft.irfft(X, x.size) ** 2)))

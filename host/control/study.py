@@ -301,6 +301,8 @@ def full(quick=False, progress=None, seed=1, rates=lt.RATES, bandwidth=True, ber
     if speeds is None:
         speeds = (5.0, 10.0) if quick else (2.0, 5.0, 10.0, 20.0)
     out["speed"] = speed_sweep(speeds, plant=plant, seed=seed)
+    out["lossless"] = {name: evaluate(name, 1_280_000 if 1_280_000 in rates else rates[0], plant,
+                                      seed=seed, bandwidth=False, ber=0.0) for name in ("thesis", "both")}
     tick("speed sweep")
     return out
 
@@ -350,6 +352,10 @@ def summary(out):
                                                                     for r, v in d["rates"].items()}}
                                      for ber, d in per.items()}
                              for name, per in out["ber"].items()},
+        "chatter_rms_urad": {name: {str(rate): _r(analysis.rms_above(r.trace.error, r.trace.fs) * 1e6, 2)
+                                    for rate, r in per.items()} for name, per in res.items()},
+        "chatter_rms_urad_lossless": {name: {str(r.bit_rate): _r(analysis.rms_above(r.trace.error, r.trace.fs) * 1e6, 2)}
+                                      for name, r in out["lossless"].items()},
         "max_error_vs_speed_mrad": {name: {f"{v:g}": _r(e) for v, e in per.items()}
                                     for name, per in out["speed"].items()},
         "goal_1280": {"both_over_wired": _r(both.max_error_mrad / wired),

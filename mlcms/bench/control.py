@@ -21,7 +21,8 @@ bit/s (0.768, 1.024, 1.280, 1.536 Mbit/s):
     46 deg and 15 dB held.
 
 Beside them: ``packet_rate`` (both cures, controller at the packet rate),
-``two_losses``, ``frf_delay_us``, ``chattering_lines``, ``instability``,
+``two_losses``, ``frf_delay_us``, ``chattering_lines``, ``chatter_rms_urad``
+(error RMS above 500 Hz; ``_lossless``: at 1.28 Mbit/s with no loss), ``instability``,
 ``best_rate_by_ber``, ``max_error_vs_speed_mrad``, ``goal_1280`` and the
 thesis' values (``thesis``). ``--quick``: the same keys, coarser bandwidth
 bisection and fewer sweep points.

@@ -121,3 +121,15 @@ def test_both_cures_meet_the_goal_at_1280(both_1280, wired_run):
     f, a, lines, strongest = study.spectrum_lines(both_1280.trace, study.thesis_lines(1_280_000))
     assert strongest["above_floor_db"] < analysis.LINE_THRESHOLD_DB
     assert both_1280.jitter_us < 15
+
+
+def test_synchronising_removes_the_chattering(thesis_runs, both_1280, wired_run):
+    # RMS of the error above 500 Hz: the thesis' configuration chatters; with both
+    # cures and no loss it is the wired loop's (encoder quantisation) level, and
+    # what remains with the assumed 1 % loss is the lost packets' stale samples
+    chat = analysis.rms_above(thesis_runs[1_280_000].trace.error, 8000.0)
+    cured = analysis.rms_above(both_1280.trace.error, 8000.0)
+    wired = analysis.rms_above(wired_run.trace.error, 8000.0)
+    lossless = study.evaluate("both", 1_280_000, ber=0.0, bandwidth=False)
+    assert chat > 2 * cured
+    assert analysis.rms_above(lossless.trace.error, 8000.0) == pytest.approx(wired, rel=0.2)
