@@ -1,0 +1,1 @@
+"""The platform FPGA's own cores (the watchdog); the design is composed in ``firmware/``."""

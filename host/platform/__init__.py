@@ -1,0 +1,1 @@
+"""Models of the platform FPGA's own cores (the watchdog)."""

@@ -1,0 +1,1 @@
+"""Benches and proofs of the platform FPGA's own cores."""

@@ -1,0 +1,1 @@
+"""Tests of the platform FPGA's own cores."""
