@@ -125,7 +125,7 @@ def apply_times(valid, clock, local_commutation):
     return next_on_grid(t, clock, DAC_UPDATE_CYCLES, 41) + DAC_UPDATE_CYCLES / clock.actual_hz
 
 
-def loss_ratio(ber, start_tolerance=0, packets=200_000, seed=11):
+def loss_ratio(ber, start_tolerance=0, packets=100_000, seed=11):
     """Packet loss ratio at an independent bit error rate, from the link's decoder.
 
     A packet is lost when its START has more than ``start_tolerance`` wrong

@@ -242,6 +242,7 @@ def run(cfg, plant, controller, reference, duration, *, injection=None, seed=1):
 
     kinds, times, index = [np.full(n, SAMPLE), np.full(n, OUT)], [t_sample, t_out], [np.arange(n)] * 2
     info = {}
+    comm_lag = 0.0
     if not cfg.wired:
         dn_lat, dn_apply, dn_lost, up_lat, up_valid, up_lost, info = _link_schedule(
             cfg, t_sample, t_out, duration, rng)
@@ -283,7 +284,7 @@ def run(cfg, plant, controller, reference, duration, *, injection=None, seed=1):
             if local:
                 st.advance(ti, amp[0], math.cos(pp * st.omega * comm_lag))
             else:
-                _advance_commutated(st, ti, amp, pp)
+                st.advance(ti, amp[0], theta_c=amp[1])
         if kind == SAMPLE:
             c = count(st.theta) if wired else reg_up
             y = c * res
@@ -317,12 +318,3 @@ def run(cfg, plant, controller, reference, duration, *, injection=None, seed=1):
         d_clean = cu + cd
     return LoopTrace(cfg, fs, t_sample, ref, y_read, pos, ref - y_read, ref - pos, cmd,
                      d_up + d_dn, d_up, d_dn, d_clean, info)
-
-
-def _advance_commutated(st, t_end, amp, pp):
-    """Advance with phase currents commutated at angle ``amp[1]``: the torque
-    factor ``cos(p (theta - theta_c))`` follows the rotor within the step."""
-    i_ref, theta_c = amp
-    while st.t < t_end:
-        h = min(t_end - st.t, 20e-6)
-        st.advance(st.t + h, i_ref, math.cos(pp * (st.theta + 0.5 * st.omega * h - theta_c)))

@@ -108,13 +108,15 @@ class Plant:
 class PlantState:
     """Angle, speed and amplifier current, advanced in closed form.
 
-    Between events the current reference ``i_ref`` and the commutation
-    factor (``cos`` of the electrical angle error) are constant; friction is
-    taken at the start of each step (steps are kept short, see
-    :data:`MAX_STEP`).
+    Between events the current reference ``i_ref`` is constant; friction and
+    the commutation factor (``cos`` of the electrical angle error, when the
+    phase currents were commutated at angle ``theta_c``) are taken at the
+    middle of each sub-step (sub-steps of at most :data:`MAX_STEP`).
     """
 
     MAX_STEP = 50e-6
+    #: sub-step while the commutation factor follows the rotor
+    COMMUTATED_STEP = 50e-6
 
     def __init__(self, plant, theta=0.0, omega=0.0):
         self.p = plant
@@ -122,21 +124,38 @@ class PlantState:
         self.omega = omega
         self.current = 0.0
         self.t = 0.0
+        # constants of the closed form, once (advance runs millions of times)
+        self._tau = plant.amplifier_tau
+        self._kt_j = plant.motor_constant / plant.inertia
+        self._coulomb_j = plant.coulomb / plant.inertia
+        self._viscous_j = plant.viscous / plant.inertia
+        self._pp = plant.pole_pairs
 
-    def advance(self, t_end, i_ref, torque_factor=1.0, disturbance=0.0):
-        """Integrate to ``t_end`` with reference ``i_ref`` (A) and ``torque_factor``."""
-        p = self.p
-        tau = p.amplifier_tau
-        kj = p.motor_constant * torque_factor / p.inertia
+    def advance(self, t_end, i_ref, torque_factor=1.0, disturbance=0.0, theta_c=None):
+        """Integrate to ``t_end`` with reference ``i_ref`` (A).
+
+        ``theta_c``: the phase currents were commutated for this angle (rad);
+        the torque then falls with ``cos(p (theta - theta_c))`` as the rotor
+        moves on. ``None``: ``torque_factor`` throughout.
+        """
+        tau = self._tau
+        exp, tanh, cos = math.exp, math.tanh, math.cos
+        max_h = self.MAX_STEP if theta_c is None else self.COMMUTATED_STEP
+        a_d = disturbance / self.p.inertia
         while self.t < t_end:
-            h = min(t_end - self.t, self.MAX_STEP)
-            friction = p.coulomb * math.tanh(self.omega / FRICTION_SMOOTHING) + p.viscous * self.omega
-            a_f = (disturbance - friction) / p.inertia
+            h = t_end - self.t
+            if h > max_h:
+                h = max_h
+            w = self.omega
+            if theta_c is not None:
+                torque_factor = cos(self._pp * (self.theta + 0.5 * w * h - theta_c))
+            kj = self._kt_j * torque_factor
+            a_f = a_d - self._coulomb_j * tanh(w / FRICTION_SMOOTHING) - self._viscous_j * w
             d = self.current - i_ref
-            e = math.exp(-h / tau)
+            e = exp(-h / tau)
             one = tau * (1 - e)                    # int_0^h e^{-t/tau}
             two = tau * (h - one)                  # int_0^h int_0^t e^{-s/tau}
-            self.theta += self.omega * h + kj * (i_ref * h * h / 2 + d * two) + a_f * h * h / 2
-            self.omega += kj * (i_ref * h + d * one) + a_f * h
+            self.theta += w * h + kj * (i_ref * h * h / 2 + d * two) + a_f * h * h / 2
+            self.omega = w + kj * (i_ref * h + d * one) + a_f * h
             self.current = i_ref + d * e
             self.t += h

@@ -260,11 +260,11 @@ def full(quick=False, progress=None, seed=1, rates=lt.RATES, bandwidth=True, ber
             cfg = config(name, rate)
             if bandwidth:
                 r.bandwidth_hz = max_bandwidth(cfg, plant, r.trace.delay_clean if rate else np.zeros(1),
-                                               rel_tol=0.1 if quick else 0.005)
+                                               rel_tol=0.25 if quick else 0.005)
             out["results"][name][rate or 0] = r
             tick(f"{name} {rate or 'wired'}")
     # FRFs (fig. 6.6) and the delay read from their phase
-    periods = 5 if quick else 10
+    periods = 4 if quick else 10
     f, Hw, _ = frf("wired", None, plant, periods=periods, seed=seed)
     out["frf"]["wired"] = {0: {"f": f, "H": Hw}}
     for name in ("thesis", "both"):
@@ -295,11 +295,11 @@ def full(quick=False, progress=None, seed=1, rates=lt.RATES, bandwidth=True, ber
     tick("instability")
     # best bit rate against BER
     if bers is None:
-        bers = (1e-5, 1e-3, 1e-2) if quick else (1e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2)
+        bers = (1e-5, 1e-2) if quick else (1e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2)
     out["ber"] = ber_sweep(bers, rates=rates, plant=plant, seed=seed)
     tick("BER sweep")
     if speeds is None:
-        speeds = (5.0, 10.0) if quick else (2.0, 5.0, 10.0, 20.0)
+        speeds = (5.0,) if quick else (2.0, 5.0, 10.0, 20.0)
     out["speed"] = speed_sweep(speeds, plant=plant, seed=seed)
     out["lossless"] = {name: evaluate(name, 1_280_000 if 1_280_000 in rates else rates[0], plant,
                                       seed=seed, bandwidth=False, ber=0.0) for name in ("thesis", "both")}

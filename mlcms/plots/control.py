@@ -64,7 +64,7 @@ def fig_6_7_delay(out):
 
 
 def _nyquist(out, key, title):
-    from host.control import analysis, study
+    from host.control import study
     from host.control.plant import Plant
 
     fig, ax = figure(1, 2, figsize=(11, 5))
@@ -80,7 +80,7 @@ def _nyquist(out, key, title):
             if rate and key == "two_losses":
                 d = d + 2 * study.lt.packet_period(rate)
             L = study.open_loop(cfg, plant, study.controller_for(cfg, plant), d)(f)
-            m = analysis.margins(study.open_loop(cfg, plant, study.controller_for(cfg, plant), d))
+            m = r.two_losses if key == "two_losses" else r.margins
             a.plot(L.real, L.imag, color=RATE_COLOURS[rate], lw=0.9,
                    label=f"{rate_label(rate)}: PM {m['phase_margin_deg']:.1f} deg, GM {m['gain_margin_db']:.1f} dB")
         a.set_xlim(-lim, lim * 0.6)
