@@ -26,11 +26,11 @@ from functools import lru_cache
 
 import numpy as np
 
-from contract.checks import check_bool, check_choice, check_int, check_real
+from contract.checks import check_bool, check_int, check_real
 
 from . import linktiming as lt
 from .pid import DiscretePID
-from .plant import Plant, PlantState
+from .plant import PlantState
 
 #: ASSUMED bit error rates per bit rate, both links. The thesis' BER (fig. 6.1)
 #: and loss (fig. 6.5) measurements are figures only; these reproduce what its

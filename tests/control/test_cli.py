@@ -46,3 +46,14 @@ def test_summary_has_exactly_the_issue_keys():
             assert set(fig) == FIGURE_KEYS
             assert all(v is None or math.isfinite(v) for v in fig.values())
     assert s["thesis"]["jitter_us"]["1280000"] == 133
+
+
+def test_host_control_imports_neither_amaranth_nor_hdl():
+    import subprocess
+    import sys
+
+    code = ("import sys, host.control.study, host.control.loop, host.control.analysis; "
+            "bad = [m for m in sys.modules if m.split('.')[0] in ('amaranth', 'hdl')]; "
+            "print(bad); sys.exit(1 if bad else 0)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
