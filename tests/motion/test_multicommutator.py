@@ -1,0 +1,80 @@
+# amaranth: UnusedElaboratable=no
+"""Time-shared commutator: parameters, schedule, and the Verilog bench for the platform's motors."""
+
+import json
+from fractions import Fraction
+
+import pytest
+
+from hdl.motion.multicommutator import MultiCommutator, multicommutator_timing
+from host.motion.commutator import MultiCommutatorModel
+from mlcms.toolchain import run_bench
+
+ROTARY = Fraction(157080, 9)     # 157 080 counts/rev, 9 pole pairs (assumed): not an integer
+LINEAR = 30000                   # 1 um counts, 30 mm electrical period (assumed)
+PLATFORM = (LINEAR, LINEAR, ROTARY)
+CLK_HZ = 24_756_000              # thesis oscillator
+
+
+@pytest.mark.parametrize("cls", [MultiCommutator, MultiCommutatorModel])
+@pytest.mark.parametrize("args, kwargs, exc, message", [
+    ((30000,), {}, TypeError,
+     "Counts per electrical period of each channel must be a non-empty tuple or list, not 30000"),
+    (((),), {}, ValueError,
+     "Counts per electrical period of each channel must be a non-empty tuple or list, not ()"),
+    (((30000, 0),), {}, ValueError,
+     "Counts per electrical period must be a positive integer or Fraction, not 0"),
+    (((30000, 1.5),), {}, TypeError,
+     "Counts per electrical period must be a positive integer or Fraction, not 1.5"),
+    (((100,),), {"angle_bits": 10}, ValueError,
+     "Angle width must exceed the table address width by more than 2, not 10 with 8"),
+    (((100,),), {"counter_bits": True}, TypeError, "Counter width must be a positive integer, not True"),
+])
+def test_bad_parameters_are_rejected_with_exact_messages(cls, args, kwargs, exc, message):
+    with pytest.raises(exc) as info:
+        cls(*args, **kwargs)
+    assert str(info.value) == message
+
+
+def test_gateware_and_model_share_one_schedule():
+    core, ref = MultiCommutator(PLATFORM), MultiCommutatorModel(PLATFORM)
+    assert multicommutator_timing(PLATFORM) == {
+        "loop_cycles": ref.loop_cycles, "latency_cycles": ref.latency_cycles,
+        "sample_offsets": ref.sample_offsets, "cycles_per_update": ref.cycles_per_update}
+    assert core.cycles_per_update == ref.cycles_per_update
+
+
+def test_model_strobes_each_channel_once_per_round_at_its_closed_form_cycles():
+    ref = MultiCommutatorModel(PLATFORM)
+    ready, valid = [[] for _ in PLATFORM], [[] for _ in PLATFORM]
+    for cycle in range(3 * ref.cycles_per_update):
+        r, v, _ = ref.step([0] * 3, [1000] * 3, [0] * 3, [1] * 3, [0] * 3)
+        for k in range(3):
+            if r[k]:
+                ready[k].append(cycle)
+            if v[k]:
+                valid[k].append(cycle)
+    for k in range(3):
+        assert ready[k] == [ref.sample_cycle(k, j) for j in range(3)]
+        assert valid[k] == [ref.update_cycle(k, j) for j in range(3)]
+
+
+def bench(tmp_path, cpps, **params):
+    out = tmp_path / "multicommutator.json"
+    run_bench("multicommutator", lambda: MultiCommutator(cpps), "sim.motion.multicommutator_bench",
+              params={"cpp": [[Fraction(c).numerator, Fraction(c).denominator] for c in cpps],
+                      "out": str(out), **params},
+              key=tuple(Fraction(c) for c in cpps))
+    return json.loads(out.read_text())
+
+
+def test_three_motors_match_model_and_float_math_and_update_at_50_khz(sim_name, tmp_path):
+    """Every cycle of every channel equal to the model; every update within 2 LSB of float."""
+    result = bench(tmp_path, PLATFORM, seed=3, frames=80)
+    assert result["error_lsb_max"] <= 2.0
+    assert all(n >= 80 for n in result["updates_checked"]), result["updates_checked"]
+    assert all(n >= 2 for n in result["wrap_crossings"]), result["wrap_crossings"]
+    # one interval between the updates of each motor, as the Verilog showed it
+    assert len({tuple(i) for i in result["cycles_per_update_measured"]}) == 1
+    (interval,), = {tuple(i) for i in result["cycles_per_update_measured"]}
+    assert CLK_HZ / interval >= 50e3
