@@ -344,7 +344,8 @@ def summary(out):
                                     for rate, d in per.items()}
                              for name, per in out["lines"].items()},
         "instability": {str(rate): {"losses_in_a_row": d["losses_in_a_row"], "loss_ratio": _r(d["loss_ratio"], 6),
-                                    "interval_s": float(f"{d['interval_s']:.3g}")}
+                                    "interval_s": float(f"{d['interval_s']:.3g}")
+                                    if math.isfinite(d["interval_s"]) else None}
                         for rate, d in out["instability"].items()},
         "best_rate_by_ber": {name: {f"{ber:g}": {"best_rate": str(d["best_rate"]),
                                                  "loss": _r(next(iter(d["rates"].values()))["loss"], 6),

@@ -64,8 +64,9 @@ def _table(s):
                  f"{g['strongest_line_hz']:.0f} Hz at {g['strongest_line_above_floor_db']:.1f} dB over the floor "
                  f"({'none' if g['no_line_above_floor'] else 'a line'} above {g['line_threshold_db']:.0f} dB)")
     for rate, d in s["instability"].items():
+        every = "never (no loss)" if d["interval_s"] is None else f"once every {d['interval_s']:.3g} s"
         lines.append(f"  instability estimate {int(rate) / 1e6:.3f} Mbit/s: {d['losses_in_a_row']} losses in a row "
-                     f"at loss {d['loss_ratio']:.4f}: once every {d['interval_s']:.3g} s (thesis: 1e19 s, worst case)")
+                     f"at loss {d['loss_ratio']:.4f}: {every} (thesis: 1e19 s, worst case)")
     for name, per in s["best_rate_by_ber"].items():
         lines.append(f"  best rate by BER ({name}): " + ", ".join(
             f"{ber}: {int(d['best_rate']) / 1e6:.3f}" for ber, d in per.items()))
@@ -91,13 +92,13 @@ def run(args):
             for name, make in FIGURES.items():
                 save(make(data), tmp / name)
                 step(name)
-            (tmp / "summary.json").write_text(json.dumps(s, indent=2, sort_keys=True) + "\n")
+            (tmp / "summary.json").write_text(json.dumps(s, indent=2, sort_keys=True, allow_nan=False) + "\n")
             for p in tmp.iterdir():
                 shutil.move(str(p), out / p.name)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
     if args.json:
-        json.dump(s, sys.stdout, indent=2, sort_keys=True)
+        json.dump(s, sys.stdout, indent=2, sort_keys=True, allow_nan=False)
         print()
     else:
         print(_table(s))
