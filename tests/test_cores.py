@@ -13,7 +13,7 @@ def test_every_subsystem_lists_its_cores():
     # removing a core from a list must be a decision, not an accident
     assert set(CORES) == {
         "link_tx", "link_tx_triggered", "link_rx",
-        "motion_quadrature", "motion_commutator_rotary", "motion_commutator_linear",
+        "motion_quadrature", "motion_commutator_rotary", "motion_commutator_linear", "motion_commutator_3ch",
         "motion_dac_ad5754r", "motion_adc_ad7476a",
         "cpt_buffer_controller", "cpt_primary_selector",
     }

@@ -61,7 +61,8 @@ class Channel:
     def walk(self, direction):
         rng = self.rng
         self.n += direction * self.drift + int(rng.integers(-30000, 30001))
-        self.amp = int(rng.choice([-32768, 32767, int(rng.integers(-32768, 32768)), int(rng.integers(-50, 50))]))
+        self.amp = int(rng.choice([-32768, 32767, int(rng.integers(-32768, 32768)),
+                                   int(rng.integers(-50, 50))]))
         if rng.random() < 0.2:
             self.off = int(rng.integers(0, WRAP))
         self.en = int(rng.random() > 0.08)
