@@ -42,3 +42,17 @@ def run_uart(testcase=None, clk_hz=CLK_HZ, baud=BAUD, **params):
     return run_bench("ground_uart", lambda: uart_pair(clk_hz, baud), "sim.ground.uart_bench",
                      testcase=testcase, params={"clk_hz": clk_hz, "baud": baud, **params},
                      key=(clk_hz, baud))
+
+
+#: The frame timeout of the benched register file, cycles (short: the bench waits it out).
+BENCH_TIMEOUT = 1000
+
+
+def run_regfile(testcase=None, clk_hz=CLK_HZ, baud=BAUD, timeout=BENCH_TIMEOUT, **params):
+    """Run ``sim/ground/regfile_bench.py`` (one ``testcase`` or all)."""
+    from hdl.ground.regfile import RegisterFile
+
+    return run_bench("ground_regfile", lambda: RegisterFile(clk_hz=clk_hz, baud=baud, timeout=timeout),
+                     "sim.ground.regfile_bench", testcase=testcase,
+                     params={"clk_hz": clk_hz, "baud": baud, "timeout": timeout, **params},
+                     key=(clk_hz, baud, timeout))
