@@ -16,16 +16,14 @@ are also ports (``stats``) for a register map over the UART.
 
 from amaranth import Cat, Module, Mux, Signal
 from amaranth.lib import data, wiring
-from amaranth.lib.wiring import In, Out
+from amaranth.lib.wiring import Out
 
 from hdl.link.receiver import Receiver, stats_layout
 from hdl.link.transmitter import Transmitter
 
-__all__ = ["SelfTest", "RadioSignature"]
+from .signatures import RadioSignature
 
-#: The radio port: a transparent FSK transceiver's data lines and its enables
-#: (as the thesis' ML2724: data in, data out, transmit and receive enable).
-RadioSignature = wiring.Signature({"tx": Out(1), "rx": In(1), "tx_en": Out(1), "rx_en": Out(1)})
+__all__ = ["SelfTest"]
 
 
 def selftest_stats_layout(width=32):

@@ -1,0 +1,180 @@
+"""The platform FPGA design (thesis ch. 6.4, fig. 6.12): it closes nothing.
+
+::
+
+    radio.rx -> Receiver -> Watchdog -> amplitudes, enables ---------+
+                   |   \\-> homing bit -> arm (index capture)          |
+                   |                                                   v
+                   +-> PacketTimer ----> trigger     encoders -> QuadratureDecoder x3
+                                            |              |  position          |
+                                            v              v                    v
+    radio.tx <- Transmitter <- uplink: positions, enables as applied,   MultiCommutator
+                                        watchdog bit                    (3 motors, one datapath)
+                                                                               | phases
+                                                                               v
+    adc -> AD7476AInterface -> BufferController -> cpt_switch.short    AD5754RInterface -> dac
+                                     | fault -> Watchdog.safe
+
+- Downlink payload (``contract/payload.py`` DOWNLINK, thesis table 6.5):
+  three current amplitudes, their enables, the homing bit.
+- The watchdog applies a motor's amplitude only while valid packets keep
+  coming and that motor's enable bit is set (``hdl/platform/watchdog.py``);
+  a CPT bus fault (the buffer controller's latch) forces the same safe
+  state.
+- Local commutation: each motor's phase setpoints from its own encoder
+  count (one time-shared commutator, ``hdl/motion/multicommutator.py``).
+- Homing: a rising edge of the applied homing bit arms each decoder's index
+  capture; when a decoder homes, its commutator's wrap correction is cleared
+  (``rezero``), as ``docs/motion.md`` describes.
+- Uplink (UPLINK): three 20-bit positions, the enables as applied, the
+  watchdog bit. ``uplink="triggered"`` (default): a packet starts when the
+  downlink packet has ``lead`` (16) bits to go, so its START is on the air
+  while the downlink ends and its late latch samples the positions as the
+  new setpoints take effect; while the watchdog holds the motors off (no
+  downlink to time from), packets go back to back so that the ground hears
+  it. ``"free"``: always back to back.
+"""
+
+from fractions import Fraction
+
+from amaranth import Module, Signal
+from amaranth.lib import wiring
+from amaranth.lib.wiring import Out
+
+from contract.checks import check_choice, check_int
+from contract.payload import DOWNLINK, MOTORS
+from hdl.cpt.cores import buffer_parameters
+from hdl.cpt.buffer import BufferController
+from hdl.link.format import START_BITS
+from hdl.link.receiver import Receiver, stats_layout
+from hdl.link.timer import PacketTimer
+from hdl.link.transmitter import MODES, Transmitter
+from hdl.motion.adc import AD7476AInterface
+from hdl.motion.cores import LINEAR_COUNTS_PER_PERIOD, ROTARY_COUNTS_PER_PERIOD
+from hdl.motion.dac import AD5754RInterface
+from hdl.motion.multicommutator import MultiCommutator
+from hdl.motion.quadrature import QuadratureDecoder
+from hdl.platform.watchdog import DEFAULT_PACKETS, Watchdog, timeout_cycles
+
+from .payload import UplinkLayout
+from .signatures import ADCSignature, DACSignature, EncoderSignature, RadioSignature, SwitchSignature
+
+__all__ = ["PlatformDesign", "MOTOR_COUNTS_PER_PERIOD"]
+
+#: Motors 0 and 1: the linear motors of the beam; motor 2: the rotary arm
+#: (thesis table 5.1; pole pairs and pitch assumed, docs/motion.md).
+MOTOR_COUNTS_PER_PERIOD = (LINEAR_COUNTS_PER_PERIOD, LINEAR_COUNTS_PER_PERIOD,
+                           ROTARY_COUNTS_PER_PERIOD)
+
+
+class PlatformDesign(wiring.Component):
+    """The platform FPGA: link receiver and transmitter, watchdog, three
+    motors' decoding and commutation, the DACs, the CPT buffer controller.
+
+    Parameters
+    ----------
+    clk_hz : int, Hz
+    bit_rate : int, bit/s
+    uplink : ``"triggered"`` or ``"free"``
+    watchdog_packets : int
+        Packet periods without a valid downlink packet before the motors go off.
+    counts_per_period : tuple of 3 int or Fraction
+        Encoder counts per electrical period of each motor.
+    adc_sample_period : int, cycles
+        One DC-bus conversion every this many cycles.
+
+    Attributes
+    ----------
+    radio, encoder0..2, dac, adc, cpt_switch : pin groups (``firmware/signatures.py``)
+    leds : Out(2)
+        0: the watchdog lets the motors run; 1: a CPT bus fault is latched.
+    link : Out(stats_layout(32))
+        The downlink receiver's counters.
+    """
+
+    def __init__(self, *, clk_hz, bit_rate=1_280_000, uplink="triggered",
+                 watchdog_packets=DEFAULT_PACKETS, counts_per_period=MOTOR_COUNTS_PER_PERIOD,
+                 adc_sample_period=248):
+        self.clk_hz = check_int(clk_hz, "Clock frequency", minimum=1)
+        self.bit_rate = check_int(bit_rate, "Bit rate", minimum=1)
+        self.uplink = check_choice(uplink, "Uplink mode", MODES)
+        self.watchdog_timeout = timeout_cycles(clk_hz, bit_rate, watchdog_packets)
+        if len(counts_per_period) != MOTORS:
+            raise ValueError(f"Counts per period must be given for {MOTORS} motors, not "
+                             f"{counts_per_period!r}")
+        self.counts_per_period = tuple(Fraction(c) for c in counts_per_period)
+        self.adc_sample_period = adc_sample_period
+        super().__init__({
+            "radio": Out(RadioSignature),
+            **{f"encoder{m}": Out(EncoderSignature) for m in range(MOTORS)},
+            "dac": Out(DACSignature),
+            "adc": Out(ADCSignature),
+            "cpt_switch": Out(SwitchSignature),
+            "leds": Out(2),
+            "link": Out(stats_layout(32)),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        m.submodules.rx = rx = Receiver(clk_hz=self.clk_hz, bit_rate=self.bit_rate)
+        m.submodules.watchdog = wd = Watchdog(timeout=self.watchdog_timeout)
+        m.submodules.timer = timer = PacketTimer(lead=START_BITS)
+        m.submodules.tx = tx = Transmitter(clk_hz=self.clk_hz, bit_rate=self.bit_rate,
+                                           mode=self.uplink)
+        m.submodules.commutator = comm = MultiCommutator(self.counts_per_period)
+        m.submodules.dac = dac = AD5754RInterface(sclk_half_period=1)
+        m.submodules.adc = adc = AD7476AInterface(sample_period=self.adc_sample_period)
+        m.submodules.buffer = buf = BufferController(**buffer_parameters(self.clk_hz))
+        quads = []
+        for i in range(MOTORS):
+            q = QuadratureDecoder(filter_length=4)
+            m.submodules[f"quadrature{i}"] = q
+            quads.append(q)
+
+        # downlink -> watchdog -> commutation
+        m.d.comb += [rx.rx.eq(self.radio.rx), self.radio.rx_en.eq(1), self.link.eq(rx.stats)]
+        wiring.connect(m, rx.packet, wd.packet)
+        wiring.connect(m, rx.bit, timer.bit)
+        m.d.comb += wd.safe.eq(buf.fault)
+        homing = Signal()
+        homing_prev = Signal()
+        m.d.comb += homing.eq(rx.packet.payload.data[DOWNLINK["homing"].offset] & ~wd.tripped)
+        m.d.sync += homing_prev.eq(homing)
+        for i, q in enumerate(quads):
+            enc = getattr(self, f"encoder{i}")
+            homed_prev = Signal(name=f"homed_prev{i}")
+            m.d.sync += homed_prev.eq(q.homed)
+            m.d.comb += [
+                q.a.eq(enc.a), q.b.eq(enc.b), q.index.eq(enc.index),
+                q.arm.eq(homing & ~homing_prev),
+                comm.amplitude[i].eq(wd.amplitude[i]),
+                comm.enable[i].eq(wd.enable[i]),
+                comm.offset[i].eq(0),
+                comm.rezero[i].eq(q.homed & ~homed_prev),
+            ]
+            wiring.connect(m, q.position, comm.position[i])
+            m.d.comb += [dac.setpoint.payload[2 * i].eq(comm.phases[i].payload.u),
+                         dac.setpoint.payload[2 * i + 1].eq(comm.phases[i].payload.v)]
+        m.d.comb += [self.dac.sclk.eq(dac.sclk), self.dac.sync_n.eq(dac.sync_n),
+                     self.dac.ldac_n.eq(dac.ldac_n),
+                     self.dac.sdin0.eq(dac.sdin[0]), self.dac.sdin1.eq(dac.sdin[1])]
+
+        # uplink
+        up = Signal(UplinkLayout)
+        m.d.comb += [up[f"position{i}"].eq(q.position.payload) for i, q in enumerate(quads)]
+        m.d.comb += [up[f"enabled{i}"].eq(wd.enable[i]) for i in range(MOTORS)]
+        m.d.comb += up.watchdog.eq(wd.tripped)
+        m.d.comb += [tx.data.payload.eq(up), self.radio.tx.eq(tx.tx), self.radio.tx_en.eq(1)]
+        if self.uplink == "triggered":
+            # timed from the downlink; without one (the watchdog tripped) the
+            # uplink runs back to back, so the ground still hears that the
+            # motors are off
+            m.d.comb += tx.trigger.eq(timer.strobe | (wd.tripped & ~tx.busy))
+
+        # CPT bus
+        wiring.connect(m, adc.sample, buf.adc)
+        m.d.comb += [self.adc.cs_n.eq(adc.cs_n), self.adc.sclk.eq(adc.sclk), adc.sdata.eq(self.adc.sdata),
+                     self.cpt_switch.short.eq(buf.shorted)]
+
+        m.d.comb += [self.leds[0].eq(~wd.tripped), self.leds[1].eq(buf.fault)]
+        return m
