@@ -164,6 +164,13 @@ class LoopTrace:
     delay_clean: np.ndarray
     packets: dict = field(default_factory=dict)
 
+    @property
+    def delays(self):
+        """The loss-free added delays of the samples that have one (s): the first
+        samples precede the first packet, the last outputs follow the last."""
+        d = self.delay_clean
+        return d[np.isfinite(d)]
+
     def after(self, t0):
         """The samples from ``t0`` on (drop the start-up)."""
         k = self.t >= t0

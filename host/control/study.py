@@ -116,7 +116,7 @@ def move_run(name, bit_rate, plant=Plant(), move=Move(), seed=1, **kw):
 def evaluate(name, bit_rate, plant=Plant(), move=Move(), seed=1, bandwidth=True, **kw):
     """Run the move and compute every figure of one configuration."""
     cfg, design, tr = move_run(name, bit_rate, plant, move, seed, **kw)
-    d = tr.delay_clean if not cfg.wired else np.zeros(1)
+    d = tr.delays if not cfg.wired else np.zeros(1)
     m = analysis.margins(open_loop(cfg, plant, design, d))
     if cfg.wired:
         two = m
@@ -259,7 +259,7 @@ def full(quick=False, progress=None, seed=1, rates=lt.RATES, bandwidth=True, ber
             r = evaluate(name, rate, plant, seed=seed, bandwidth=False)
             cfg = config(name, rate)
             if bandwidth:
-                r.bandwidth_hz = max_bandwidth(cfg, plant, r.trace.delay_clean if rate else np.zeros(1),
+                r.bandwidth_hz = max_bandwidth(cfg, plant, r.trace.delays if rate else np.zeros(1),
                                                rel_tol=0.25 if quick else 0.005)
             out["results"][name][rate or 0] = r
             tick(f"{name} {rate or 'wired'}")
@@ -290,7 +290,7 @@ def full(quick=False, progress=None, seed=1, rates=lt.RATES, bandwidth=True, ber
         r = out["results"]["thesis"][rate]
         cfg = config("thesis", rate)
         loss = packet_loss(cfg.bit_error_rate, cfg.start_tolerance)
-        n, interval = instability_interval(cfg, plant, controller_for(cfg, plant), r.trace.delay_clean, loss)
+        n, interval = instability_interval(cfg, plant, controller_for(cfg, plant), r.trace.delays, loss)
         out["instability"][rate] = {"losses_in_a_row": n, "loss_ratio": loss, "interval_s": interval}
     tick("instability")
     # best bit rate against BER

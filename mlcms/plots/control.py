@@ -52,7 +52,7 @@ def fig_6_7_delay(out):
     fig, ax = figure(1, 2, figsize=(11, 4.2), sharey=True)
     for a, name, title in ((ax[0], "thesis", "free-running (thesis)"), (ax[1], "both", "synchronised + local commutation")):
         for rate, r in out["results"][name].items():
-            d = r.trace.delay_clean * 1e6
+            d = r.trace.delays * 1e6
             a.hist(d, bins=np.arange(100, 560, 4), density=True, histtype="step", color=RATE_COLOURS[rate],
                    label=f"{rate_label(rate)}: jitter {r.jitter_us:.0f} us")
         a.set_xlabel("added closed-loop delay [us]")
@@ -76,7 +76,7 @@ def _nyquist(out, key, title):
         a.plot([-1], [0], "k+", ms=12, label="-1")
         for rate, r in [(0, out["results"]["wired"][0])] + list(out["results"]["thesis"].items()):
             cfg = study.config("wired" if not rate else "thesis", rate or None)
-            d = np.zeros(1) if not rate else r.trace.delay_clean
+            d = np.zeros(1) if not rate else r.trace.delays
             if rate and key == "two_losses":
                 d = d + 2 * study.lt.packet_period(rate)
             L = study.open_loop(cfg, plant, study.controller_for(cfg, plant), d)(f)

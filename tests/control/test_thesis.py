@@ -111,7 +111,7 @@ def test_instability_is_rarer_than_the_thesis_estimate(thesis_runs):
     for rate, r in thesis_runs.items():
         cfg = study.config("thesis", rate)
         n, interval = study.instability_interval(cfg, study.Plant(), study.controller_for(cfg, study.Plant()),
-                                                 r.trace.delay_clean, packet_loss(cfg.bit_error_rate, 0))
+                                                 r.trace.delays, packet_loss(cfg.bit_error_rate, 0))
         assert n > 10 and interval > study.THESIS_INSTABILITY_S
 
 
