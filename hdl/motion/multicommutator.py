@@ -1,6 +1,6 @@
 """Several motors commutated by one time-shared commutator datapath and one sine table."""
 
-from amaranth import Array, Const, Module, Mux, Signal, signed, unsigned
+from amaranth import Array, Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import stream, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
@@ -195,8 +195,8 @@ class MultiCommutator(wiring.Component):
         sh_d = Signal(range((1 << (16 + F)) + 1))
         sh_f = Signal(F)
         mag = Signal(16)
-        sh_s = Signal(16 + F + 16)
-        prod = Signal(16 + F + 16)
+        # |A| sin, formed right-shifting: the partial sum's top part, then the bits shifted out
+        prod = Signal(16 + len(acc) + 1)
         res_u = Signal(signed(16))
         theta_u = Signal(N)
         result = Signal(signed(16))
@@ -292,12 +292,10 @@ class MultiCommutator(wiring.Component):
                     m.d.sync += [prod.eq(0), step.eq(15)]
                     m.next = "PRODUCT0"
             with m.State("PRODUCT0"):
-                m.d.sync += sh_s.eq(acc)
                 m.next = "PRODUCT"
             with m.State("PRODUCT"):
-                with m.If(mag[0]):
-                    m.d.sync += prod.eq(prod + sh_s)
-                m.d.sync += [sh_s.eq(sh_s << 1), mag.eq(mag >> 1), step.eq(step - 1)]
+                top = prod[16:] + Mux(mag[0], acc, 0)
+                m.d.sync += [prod.eq(Cat(prod[:16], top)[1:]), mag.eq(mag >> 1), step.eq(step - 1)]
                 with m.If(step == 0):
                     m.next = "RESULT"
             with m.State("RESULT"):
