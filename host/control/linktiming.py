@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from contract.checks import check_int, check_real
-from host.link.packet import PACKET_BITS, START_ARRAY, START_BITS, decode_packets, encode_packets
+from host.link.packet import PACKET_BITS, PROTECTED_BITS, START_ARRAY, START_BITS, decode_packets, encode_packets
 from host.link.timing import nth_strobe, ratio
 
 #: The thesis' oscillator, Hz.
@@ -85,16 +85,18 @@ def free_running_latches(bit_rate, clock, duration):
     return t[t < duration]
 
 
-def triggered_latches(bit_rate, clock, triggers):
+def triggered_latches(bit_rate, clock, triggers, sync_cycles=TRIGGER_SYNC_CYCLES):
     """Latch times (s) of the packets that the trigger times (s) start.
 
-    Returns ``(latches, accepted)``: ``accepted[i]`` says whether trigger
-    ``i`` started a packet (a trigger while busy is ignored, as the core does).
+    ``sync_cycles``: the trigger's synchroniser (0 for a trigger from the
+    transmitter's own clock domain). Returns ``(latches, accepted)``:
+    ``accepted[i]`` says whether trigger ``i`` started a packet (a trigger
+    while busy is ignored, as the core does).
     """
     inc, mod = ratio(clock.hz, bit_rate)
     to_latch = -(-(START_BITS * mod) // inc)   # m-th strobe after the start: ceil(m mod / inc)
     to_idle = -(-(PACKET_BITS * mod) // inc)
-    cyc = clock.cycle_at_or_after(triggers) + TRIGGER_SYNC_CYCLES
+    cyc = clock.cycle_at_or_after(triggers) + sync_cycles
     latches, accepted = [], np.zeros(cyc.size, dtype=bool)
     busy_until = -1
     for i, c in enumerate(cyc):

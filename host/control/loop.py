@@ -26,7 +26,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from contract.checks import check_bool, check_int, check_real
+from contract.checks import check_bool, check_choice, check_int, check_real
 
 from . import linktiming as lt
 from .pid import DiscretePID
@@ -77,6 +77,12 @@ class LoopConfig:
         Bit error rate of each link; ``None``: :data:`ASSUMED_BER` of the rate.
     start_tolerance : int
         START bits the receiver tolerates (0: the thesis' receiver).
+    uplink_timing : "sample" or "downlink"
+        Synchronised uplink: ``"sample"`` (a platform timer locked to the
+        controller puts the packet's ``valid`` just before the next sample),
+        or ``"downlink"`` (as ``firmware/platform.py`` does: the packet
+        starts when the downlink packet has 16 bits to go, so that it
+        latches the positions as the new setpoints take effect).
     """
 
     bit_rate: object = None
@@ -85,6 +91,7 @@ class LoopConfig:
     controller_hz: object = CONTROLLER_HZ
     ber: object = None
     start_tolerance: int = 0
+    uplink_timing: str = "sample"
     compute_time: float = COMPUTE_TIME
     ppm_ground: float = PPM_GROUND
     ppm_platform: float = PPM_PLATFORM
@@ -100,6 +107,7 @@ class LoopConfig:
         if self.ber is not None:
             check_real(self.ber, "BER", minimum=0, maximum=1)
         check_int(self.start_tolerance, "START tolerance", minimum=0, maximum=16)
+        check_choice(self.uplink_timing, "Uplink timing", ("sample", "downlink"))
         check_real(self.compute_time, "Computation time", minimum=0)
 
     def with_(self, **kw):
@@ -191,9 +199,17 @@ def _link_schedule(cfg, t_sample, t_out, duration, rng):
     if cfg.synchronised:
         dn_lat, acc = lt.triggered_latches(rate, ground, t_out + SYNC_GUARD - to_latch / ground.actual_hz)
         info["downlink_overruns"] = int(np.count_nonzero(~acc))
-        lat_up = lt.latency(rate, platform, ground)
-        trig_up = t_sample[1:] - SYNC_MARGIN - lat_up - (to_latch + 1) / platform.actual_hz
-        up_lat, acc = lt.triggered_latches(rate, platform, trig_up[trig_up > 0])
+        if cfg.uplink_timing == "sample":
+            lat_up = lt.latency(rate, platform, ground)
+            trig_up = t_sample[1:] - SYNC_MARGIN - lat_up - (to_latch + 1) / platform.actual_hz
+            up_lat, acc = lt.triggered_latches(rate, platform, trig_up[trig_up > 0])
+        else:
+            # the platform's packet timer strobes after recovered bit 107 - 16 of
+            # each downlink packet (host/link/timer.py): 91 bits after the latch,
+            # plus half a bit and 4 cycles for the bit's recovery; same clock domain
+            bit = ground.hz / rate / ground.actual_hz
+            trig_up = dn_lat + (lt.PROTECTED_BITS - lt.START_BITS + 0.5) * bit + 4 / platform.actual_hz
+            up_lat, acc = lt.triggered_latches(rate, platform, trig_up, sync_cycles=0)
         info["uplink_overruns"] = int(np.count_nonzero(~acc))
     else:
         dn_lat = lt.free_running_latches(rate, ground, duration)

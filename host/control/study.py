@@ -301,6 +301,15 @@ def full(quick=False, progress=None, seed=1, rates=lt.RATES, bandwidth=True, ber
     if speeds is None:
         speeds = (5.0,) if quick else (2.0, 5.0, 10.0, 20.0)
     out["speed"] = speed_sweep(speeds, plant=plant, seed=seed)
+    # both cures with the uplink timed as firmware/platform.py times it
+    out["platform_timing"] = {}
+    for rate in rates:
+        r = evaluate("both", rate, plant, seed=seed, bandwidth=False, uplink_timing="downlink")
+        if bandwidth:
+            r.bandwidth_hz = max_bandwidth(config("both", rate, uplink_timing="downlink"), plant, r.trace.delays,
+                                           rel_tol=0.25 if quick else 0.005)
+        out["platform_timing"][rate] = r
+    tick("uplink timed off the downlink")
     out["lossless"] = {name: evaluate(name, 1_280_000 if 1_280_000 in rates else rates[0], plant,
                                       seed=seed, bandwidth=False, ber=0.0) for name in ("thesis", "both")}
     tick("speed sweep")
@@ -308,7 +317,7 @@ def full(quick=False, progress=None, seed=1, rates=lt.RATES, bandwidth=True, ber
 
 
 #: Steps :func:`full` reports to ``progress`` (for a progress bar's total).
-FULL_STEPS = 1 + 5 * len(lt.RATES) + 2 * len(lt.RATES) + 3
+FULL_STEPS = 1 + 5 * len(lt.RATES) + 2 * len(lt.RATES) + 4
 
 
 def _r(x, nd=4):
@@ -331,6 +340,8 @@ def summary(out):
         "configs": configs,
         "packet_rate": {str(rate): {k: _r(v) for k, v in r.figures().items()}
                         for rate, r in res["packet_rate"].items()},
+        "both_uplink_timed_off_downlink": {str(rate): {k: _r(v) for k, v in r.figures().items()}
+                                           for rate, r in out["platform_timing"].items()},
         "two_losses": {str(rate): {k: _r(r.two_losses[k], 2) for k in
                                    ("phase_margin_deg", "gain_margin_db", "peak_sensitivity_db")}
                        for rate, r in res["thesis"].items()},

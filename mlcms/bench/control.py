@@ -21,6 +21,8 @@ bit/s (0.768, 1.024, 1.280, 1.536 Mbit/s):
     46 deg and 15 dB held.
 
 Beside them: ``packet_rate`` (both cures, controller at the packet rate),
+``both_uplink_timed_off_downlink`` (both cures, the uplink started when the
+downlink has 16 bits to go, as ``firmware/platform.py`` does),
 ``two_losses``, ``frf_delay_us``, ``chattering_lines``, ``chatter_rms_urad``
 (error RMS above 500 Hz; ``_lossless``: at 1.28 Mbit/s with no loss), ``instability``,
 ``best_rate_by_ber``, ``max_error_vs_speed_mrad``, ``goal_1280`` and the
