@@ -1,6 +1,6 @@
 """Downlink watchdog: the motor command actually applied, zero unless fed."""
 
-from amaranth import Module, Mux, Signal, signed
+from amaranth import Module, Signal, signed
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -70,7 +70,8 @@ class Watchdog(wiring.Component):
         Force the safe state (a CPT fault): tripped while high, and until
         the next valid packet after it.
     amplitude : Out(ArrayLayout(signed(16), 3))
-        Applied current amplitude per motor (zero when not enabled).
+        Applied current amplitude per motor (zero when not enabled; the
+        setpoint register ANDed with the enable).
     enable : Out(3)
         Applied enable per motor.
     tripped : Out(1)
@@ -96,13 +97,22 @@ class Watchdog(wiring.Component):
     def trip(self, m):
         """Statements of the trip (a method, so that the proofs' mutants can change it)."""
         m.d.sync += [self.tripped.eq(1), self.enable.eq(0)]
-        m.d.sync += [self.amplitude[i].eq(0) for i in range(MOTORS)]
         with m.If(~self.tripped):
             m.d.sync += self.trips.eq(self.trips + 1)
+
+    def applied(self, i, setpoint):
+        """Motor ``i``'s amplitude output: its setpoint, zero unless enabled."""
+        return setpoint & self.enable[i].replicate(16)
 
     def elaborate(self, platform):
         m = Module()
         word = self.packet.payload.data
+        # The setpoints need no reset: an output is zero while its enable is
+        # low, and every enable is reset. (Resettable setpoint registers
+        # also make YoWASP's ABC9 abort in synth_ice40.)
+        setpoints = [Signal(16, reset_less=True, name=f"setpoint{i}") for i in range(MOTORS)]
+        for i in range(MOTORS):
+            m.d.comb += self.amplitude[i].eq(self.applied(i, setpoints[i]))
         with m.If(self.safe):
             self.trip(m)
         with m.Elif(self.packet.valid):
@@ -110,10 +120,8 @@ class Watchdog(wiring.Component):
             for i in range(MOTORS):
                 amp, en = DOWNLINK[f"amplitude{i}"], DOWNLINK[f"enable{i}"]
                 bit = word[en.offset]
-                m.d.sync += [
-                    self.enable[i].eq(bit),
-                    self.amplitude[i].eq(Mux(bit, word[amp.offset:amp.offset + amp.width], 0)),
-                ]
+                m.d.sync += [self.enable[i].eq(bit),
+                             setpoints[i].eq(word[amp.offset:amp.offset + amp.width])]
         with m.Elif(~self.tripped):
             with m.If(self.since == self.timeout):
                 self.trip(m)

@@ -129,7 +129,6 @@ class _ForgetsTimeout(Watchdog):
         m = super().elaborate(platform)
         with m.If(~self.safe & ~self.packet.valid & ~self.tripped & (self.since == self.timeout)):
             m.d.sync += [self.tripped.eq(0), self.enable.eq(self.enable), self.since.eq(self.since)]
-            m.d.sync += [self.amplitude[i].eq(self.amplitude[i]) for i in range(MOTORS)]
         return m
 
 
@@ -148,11 +147,11 @@ class _LateTimeout(Watchdog):
             self.timeout -= 1
 
 
-class _TripKeepsAmplitudes(Watchdog):
-    """A trip clears the enables and the flag but leaves the amplitudes."""
+class _UngatedAmplitudes(Watchdog):
+    """The amplitude outputs are the setpoints, not gated by the enables."""
 
-    def trip(self, m):
-        m.d.sync += [self.tripped.eq(1), self.enable.eq(0)]
+    def applied(self, i, setpoint):
+        return setpoint
 
 
 class _GarbageEnables(Watchdog):
@@ -193,7 +192,7 @@ class _EnableAll(Watchdog):
 MUTANTS = {
     "forgets_timeout": (_ForgetsTimeout, "fresh_enable"),
     "late_timeout": (_LateTimeout, "fresh_enable"),
-    "trip_keeps_amplitudes": (_TripKeepsAmplitudes, "tripped_zero"),
+    "ungated_amplitudes": (_UngatedAmplitudes, "tripped_zero"),
     "garbage_enables": (_GarbageEnables, "rise_on_packet"),
     "ignores_safe": (_IgnoresSafe, "safe_trips"),
     "enable_all": (_EnableAll, "fresh_enable"),
