@@ -12,6 +12,10 @@
   swept; next to the documented formula.
 - DAC update rate of all six setpoints, LDAC to LDAC on the Verilog; iCE40 UP5K resources per core
   (Yosys ``synth_ice40 -dsp``).
+- The time-shared commutator of the platform's three motors (two linear, one
+  rotary): its logic cells against the three single commutators it replaces,
+  its Fmax (nextpnr-ice40, core alone), and each motor's update rate and
+  worst error against float math, measured on the Verilog (cocotb).
 """
 
 import json
@@ -24,6 +28,8 @@ import numpy as np
 CLK_HZ = 24_756_000
 FILTER_LENGTH = 4
 ROTARY = Fraction(157080, 9)
+LINEAR = 30000
+PLATFORM = (LINEAR, LINEAR, ROTARY)
 
 
 def sine_error():
@@ -101,8 +107,39 @@ def resources():
     out = {}
     for name, core in cores.items():
         stat = ice40_stat(emit(core, name), name)
-        out[name] = {"luts": stat["lut4"], "dsp": stat["dsp"], "ram": stat["ram"]}
+        out[name] = {"luts": stat["lut4"], "dsp": stat["dsp"], "ram": stat["ram"], "lc": stat["lc"]}
     return out
+
+
+def multi_commutator(quick, rotary_lc):
+    """The platform's three motors on one :class:`MultiCommutator`: Verilog bench, cells, Fmax."""
+    from hdl.motion.commutator import Commutator
+    from hdl.motion.multicommutator import MultiCommutator
+
+    from ..toolchain import emit, ice40_fmax, ice40_stat, run_bench
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "multicommutator.json"
+        run_bench("multicommutator", lambda: MultiCommutator(PLATFORM), "sim.motion.multicommutator_bench",
+                  params={"cpp": [[Fraction(c).numerator, Fraction(c).denominator] for c in PLATFORM],
+                          "seed": 1, "frames": 12 if quick else 80, "corners": not quick, "out": str(out)},
+                  key=tuple(Fraction(c) for c in PLATFORM))
+        seen = json.loads(out.read_text())
+    core = MultiCommutator(PLATFORM)
+    intervals = {tuple(i) for i in seen["cycles_per_update_measured"]}
+    if intervals != {(core.cycles_per_update,)}:
+        raise RuntimeError(f"time-shared commutator measured {intervals} cycles, "
+                           f"model says {core.cycles_per_update}")
+    lc = ice40_stat(emit(core, "multicommutator"), "multicommutator")["lc"]
+    linear_lc = ice40_stat(emit(Commutator(LINEAR), "commutator"), "commutator")["lc"]
+    return {
+        "commutator_3ch_lc": lc,
+        "commutator_3x_single_lc": 2 * linear_lc + rotary_lc,
+        "commutator_3ch_fmax_mhz": ice40_fmax(MultiCommutator(PLATFORM), CLK_HZ) / 1e6,
+        "commutator_3ch_cycles_per_update": core.cycles_per_update,
+        "commutator_3ch_update_rate_hz": CLK_HZ / core.cycles_per_update,
+        "commutator_3ch_error_lsb_max": seen["error_lsb_max"],
+    }
 
 
 def measure(quick):
@@ -110,18 +147,21 @@ def measure(quick):
 
     from ..build import say
 
-    say("[1/5] sine error over all 2**20 angles (model) ...")
+    say("[1/6] sine error over all 2**20 angles (model) ...")
     err_max, err_rms = sine_error()
     # the speed of the lag measurement: the decoder's documented maximum count rate
     top_rate = QuadratureDecoder.max_count_rate(CLK_HZ, FILTER_LENGTH)
     rate_per_cycle = top_rate / CLK_HZ
-    say("[2/5] commutator angle lag at the maximum count rate (gateware; a first build compiles it) ...")
+    say("[2/6] commutator angle lag at the maximum count rate (gateware; a first build compiles it) ...")
     lag_rot, (cycles, latency) = lag(ROTARY, rate_per_cycle, 12 if quick else 60)
-    say("[3/5] quadrature decoder count-rate sweep (gateware) ...")
+    say("[3/6] quadrature decoder count-rate sweep (gateware) ...")
     measured = max_count_rate(quick)
-    say("[4/5] DAC update loop (gateware) ...")
+    say("[4/6] DAC update loop (gateware) ...")
     dac = dac_cycles()
-    say("[5/5] iCE40 cell counts (Yosys) ...")
+    say("[5/6] iCE40 cell counts (Yosys) ...")
+    ice40 = resources()
+    say("[6/6] time-shared commutator of the three motors: Verilog bench, cells, Fmax (nextpnr) ...")
+    shared = multi_commutator(quick, ice40["commutator"]["lc"])
     return {
         "sine_error_lsb_max": err_max,
         "sine_error_lsb_rms": err_rms,
@@ -130,7 +170,8 @@ def measure(quick):
         "angle_lag_deg_at_max_speed": lag_rot["lag_deg_max"],
         "max_count_rate_hz": measured,
         "dac_update_rate_hz": CLK_HZ / dac,
-        "ice40": resources(),
+        "ice40": ice40,
+        **shared,
     }
 
 
