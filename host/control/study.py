@@ -131,8 +131,8 @@ def evaluate(name, bit_rate, plant=Plant(), move=Move(), seed=1, bandwidth=True,
 
 
 def multisine(fs, period_samples, fmin=10.0, fmax=1000.0, lines=30, rms=2.0, seed=3):
-    """Excitation for the FRF: log-spaced lines on the period's bins, Schroeder-like
-    random phases, amplitude rising with frequency (the plant falls as 1/f^2)."""
+    """Excitation for the FRF (A): log-spaced lines on the period's bins, random
+    phases, amplitude rising with frequency (the plant falls as 1/f^2)."""
     df = fs / period_samples
     bins = np.unique(np.rint(np.geomspace(fmin, fmax, lines) / df).astype(int))
     f = bins * df
