@@ -86,7 +86,7 @@ class FieldGrid:
         ``None`` uses :func:`default_cache_dir`; ``False`` disables caching.
     progress : callable(int) or None
         Called with the number of grid planes done while the grid is computed
-        (``planes`` of them; not called when it comes from the cache).
+        (``shape[2]`` of them; not called when it comes from the cache).
     z_levels : sequence of float or None, m
         Heights of the grid planes instead of the evenly spaced ones that
         ``spec`` gives (then only :meth:`plane` at exactly those heights is
@@ -186,11 +186,6 @@ class FieldGrid:
         full_x = np.concatenate([left, q], axis=0)
         bottom = full_x[:, :0:-1] * py
         return np.concatenate([bottom, full_x], axis=1)
-
-    @property
-    def planes(self):
-        """Number of horizontal grid planes (the unit of ``progress``)."""
-        return self.shape[2]
 
     def _compute(self, progress=None):
         ma = self.geometry.magnets

@@ -241,11 +241,6 @@ class CoilArray:
                              f"{self.outer_diameter!r}, not {self.bundle_width!r}")
 
     @property
-    def n(self):
-        """Number of coils."""
-        return self.counts[0] * self.counts[1]
-
-    @property
     def inner_radius(self):
         return self.outer_diameter / 2 - self.bundle_width
 

@@ -1,7 +1,8 @@
 """The default study of the actuator model: the figures of ``docs/actuator.md``.
 
-Every function returns plain numbers and arrays; plotting lives in
-``mlcms actuator`` and the benchmark in ``mlcms bench actuator``.
+Every function returns plain numbers and arrays; the figures are drawn by
+``mlcms/plots/actuator.py`` (for ``mlcms actuator``) and the benchmark is
+``mlcms bench actuator``.
 """
 
 import os
@@ -116,6 +117,7 @@ class Study:
         with self._bar(None, "field grid (planes)") as bar:
             self.field = FieldGrid(self.geometry, s.grid, cache_dir=self.cache_dir,
                                    progress=bar.update if bar is not None else None)
+        #: seconds to build (or load) the field grid
         self.field_s = time.perf_counter() - t
         self.model = CouplingModel(self.geometry, self.field)
         self._tables = {}

@@ -152,6 +152,7 @@ def run(args):
     cpu, wall = s.timing(gain, st.timing_calls)
     summary["commutation_us_median_gain_tables"] = {"cpu": cpu, "wall": wall}
     summary["batch_poses_per_s"] = s.batch_rate(tab, st.batch_poses)
+    summary["field_grid_s"] = None if s.field.from_cache else s.field_s
     summary["table_build_s"] = {"production": tab.build_s, "gain": gain.build_s}
     summary["wall_s"] = time.perf_counter() - t0
 
