@@ -216,6 +216,9 @@ async def garbage_and_broken_frames_are_nacked_counted_and_survived(dut):
         (r,) = await h.send(frame)
         assert r.error == error, (frame.hex(), r)
     assert h.model.values["selector_y"] == 0
+    # the next good write commits only itself: nothing of the rejected frames comes along
+    assert (await h.write("link_config", [0b10])).ok
+    assert h.model.values["selector_y"] == 0 and h.model.values["downlink_amplitude0"] == 0
     # frames cut short, in the header and in the data: nacked after the timeout
     frame = write_command(MAP["downlink_amplitude0"].index, [0x4444, 0x5555])
     for cut in (2, 9):

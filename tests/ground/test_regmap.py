@@ -157,3 +157,19 @@ def test_the_command_writes_into_build_regmap_or_says_why_not(tmp_path):
     assert p.stderr.strip().splitlines() == [
         f"python -m contract.regmap: error: Output folder must be a folder, not the file {str(blocker)!r}"]
     assert rm.OUT == ROOT / "build" / "regmap"
+
+
+def test_the_docs_table_and_example_are_the_map():
+    text = (ROOT / "docs" / "regmap.md").read_text()
+    rows = re.findall(r"^\| 0x([0-9A-F]{2}) \| (\d+) \| `(\w+)` \| (\w+) \| (\w+) \| ([^|]+) \| (\w+) \|$",
+                      text, re.M)
+    assert [(int(a, 16), int(i), name, access, int(reset, 0)) for a, i, name, access, _, _, reset in rows] \
+        == [(r.address, r.index, r.name, r.access, r.reset) for r in MAP]
+    for (*_, name, _, _, fields, _) in rows:
+        for f in MAP[name].fields:
+            hi = f.offset + f.width - 1
+            assert (f"{f.name}[{hi}:{f.offset}]" if f.width > 1 else f"{f.name}[{f.offset}]") in fields
+    from host.ground.protocol import read_command
+
+    block = MAP.uplink_block
+    assert read_command(block[0].index, len(block)).hex(" ").upper() in text
