@@ -273,13 +273,27 @@ class FieldGrid:
 
     def plane(self, z):
         """The field on the horizontal plane at height ``z`` (nx, ny, 3), linear in z
-        between grid planes (exact on a grid plane)."""
+        between grid planes (exact on a grid plane).
+
+        The last few planes are kept: a sweep over the workspace at one airgap
+        asks for the same heights at every pose, and cutting a plane out of
+        the grid costs more than using it.
+        """
+        key = float(z)
+        cache = self.__dict__.setdefault("_plane_cache", {})
+        if key in cache:
+            return cache[key]
         f = float(np.clip((z - self.origin[2]) * self._inv[2], 0, self._hi[2]))
         k = min(int(f), self._hi[2] - 1)
         t = f - k
         if t == 0.0:
-            return np.ascontiguousarray(self.B[:, :, k, :])
-        return (self.B[:, :, k, :] * (1 - t) + self.B[:, :, k + 1, :] * t).astype(np.float32)
+            out = np.ascontiguousarray(self.B[:, :, k, :])
+        else:
+            out = (self.B[:, :, k, :] * (1 - t) + self.B[:, :, k + 1, :] * t).astype(np.float32)
+        if len(cache) >= 16:  # 16 planes of the default grid: 70 MB
+            cache.pop(next(iter(cache)))
+        cache[key] = out
+        return out
 
     def on_plane(self, plane, xy):
         """Bilinear interpolation of ``plane`` (from :meth:`plane`) at ``xy`` (..., 2)."""

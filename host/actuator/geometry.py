@@ -151,7 +151,7 @@ class Filaments:
     loop carries its rule weight of the ampere-turns. ``rule="gauss"``
     (Gauss-Legendre in both directions, the default) converges far faster
     than the midpoint rule: the convergence study in ``docs/actuator.md``
-    (``python -m host.actuator.reference``) chose 10 x 3 nodes and 48 points
+    (``python -m host.actuator``) chose 10 x 3 nodes and 48 points
     per loop, each within 1e-4 of the continuous winding, where the earlier
     5 x 3 midpoint bundle was 0.25-0.35 % low.
 

@@ -22,7 +22,7 @@ do share is the Lorentz sum ``-sum i dl x B`` and the field outside the grid
 (zero, 125 mm beyond the outer pole centres), which is why the test against
 ``getFT`` exists.
 
-``python -m host.actuator.reference`` prints the convergence study
+``python -m host.actuator`` prints the convergence study
 (exact magpylib field, about a minute).
 """
 
@@ -173,8 +173,3 @@ def convergence_table(geometry=None, airgap=0.001, fine=(16, 12, 192)):
     rows += [("segments", n, worst(Filaments(nr, nz, n))) for n in (32, 48, 64)]
     rows += [("5 x 3 midpoint, 48", 0, worst(Filaments(5, 3, 48, rule="midpoint")))]
     return rows
-
-
-if __name__ == "__main__":
-    for direction, order, err in convergence_table():
-        print(f"{direction:<20} {order:>3}  {err:.2e}")
