@@ -102,6 +102,10 @@ class Board:
     def clock(self):
         return dict(self.data["clock"])
 
+    def options(self, design):
+        """Keyword parameters the board sets for ``design`` (``[options.<design>]``)."""
+        return dict(self.data.get("options", {}).get(design, {}))
+
 
 def board(name):
     """The :class:`Board` of ``constraints/<name>.toml``."""

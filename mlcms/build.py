@@ -1,15 +1,29 @@
-"""The main job: emit every core's Verilog, lint it, size and time it, run the loopback.
+"""The main job: every core and every board design, then the loopback.
 
-Outputs go to ``build/verilog/`` (one file per core) and
-``build/summary.json``; the summary table is printed.
+- Each core (``hdl/*/cores.py``): Verilog to ``build/verilog/``, lint,
+  iCE40 cell counts, its Fmax placed and routed alone.
+- Each board design (``firmware/designs.py``) on the board: Verilog of the
+  board-independent design to ``build/verilog/``, and the bitstream
+  through YoWASP Yosys and nextpnr (``build/boards/<board>/<design>/``),
+  with its cells and achieved clock.
+- The link end to end on the host model.
+
+Jobs run on two processes (this machine has two cores); each prints a line
+on stderr when it starts and when it ends. ``build/summary.json`` holds
+every figure; the tables are printed. Exit status 1 when a core fails lint
+or timing, or a design does not fit or misses its clock.
 """
 
+import concurrent.futures
 import json
+import multiprocessing
 import sys
 import time
 from pathlib import Path
 
 from . import BUILD
+
+__all__ = ["cores", "build_all", "say"]
 
 
 def cores():
@@ -19,10 +33,13 @@ def cores():
     here by name: a missing list fails the build instead of shrinking it.
     """
     from hdl.cpt import cores as cpt
+    from hdl.ground import cores as ground
+    from hdl.ground import spi_cores as ground_spi
     from hdl.link import cores as link
     from hdl.motion import cores as motion
+    from hdl.platform import cores as platform
 
-    for subsystem in (link, motion, cpt):
+    for subsystem in (link, motion, cpt, platform, ground, ground_spi):
         yield from subsystem.CORES()
 
 
@@ -30,49 +47,133 @@ def say(text):
     print(text, file=sys.stderr, flush=True)
 
 
-def build_all(out=None):
-    from host.link import loopback
-
+def _core_job(name, vdir):
     from hdl.link.params import THESIS_CLK_HZ
 
     from .toolchain import emit, ice40_fmax, ice40_stat, lint
 
+    t = time.perf_counter()
+    make = dict(cores())[name]
+    text = emit(make(), name)
+    (Path(vdir) / f"{name}.v").write_text(text)
+    ok, log = lint(text, name)
+    if not ok:
+        (Path(vdir) / f"{name}.lint.txt").write_text(log)
+    stat = ice40_stat(text, name)
+    fmax = ice40_fmax(make(), THESIS_CLK_HZ)
+    return {"core": name, "lint": "clean" if ok else "FAILED", **stat,
+            "fmax_mhz": round(fmax / 1e6, 2), "seconds": round(time.perf_counter() - t, 1)}
+
+
+def _design_job(board_name, design_name, out, vdir):
+    from firmware.boards import board, build
+    from firmware.designs import design
+    from firmware.top import BoardTop
+
+    from .toolchain import emit
+
+    t = time.perf_counter()
+    brd = board(board_name)
+    options = brd.options(design_name)
+    d = design(design_name, brd.clk_hz, brd.baud, **options)
+    top_name = f"{design_name}_{board_name}"
+    (Path(vdir) / f"{top_name}.v").write_text(emit(design(design_name, brd.clk_hz, brd.baud, **options),
+                                                   top_name))
+    r = build(BoardTop(d, brd, design_name), brd, design_name, Path(out) / "boards" / board_name / design_name)
+    r.update({"design": design_name, "board": board_name, "options": options,
+              "seconds": round(time.perf_counter() - t, 1)})
+    return r
+
+
+def _pool():
+    # fork: the children inherit the imported modules and the environment
+    return concurrent.futures.ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("fork"))
+
+
+def build_all(out=None, boards=("icebreaker",), designs=None, with_cores=True):
+    from firmware.designs import DESIGNS
+    from host.link import loopback
+
+    from hdl.link.params import THESIS_CLK_HZ
+
     out = Path(out) if out else BUILD
     vdir = out / "verilog"
     vdir.mkdir(parents=True, exist_ok=True)
-    rows, failures = [], []
-    items = list(cores())
-    for i, (name, make) in enumerate(items, 1):
-        t = time.perf_counter()
-        say(f"[{i}/{len(items)}] {name}: emit, lint, synthesise, place and route for iCE40 UP5K ...")
-        text = emit(make(), name)
-        (vdir / f"{name}.v").write_text(text)
-        ok, log = lint(text, name)
-        if not ok:
-            failures.append(name)
-            (vdir / f"{name}.lint.txt").write_text(log)
-        stat = ice40_stat(text, name)
-        fmax = ice40_fmax(make(), THESIS_CLK_HZ)
-        if fmax < THESIS_CLK_HZ:
-            failures.append(name)
-        rows.append({"core": name, "lint": "clean" if ok else "FAILED", **stat,
-                     "fmax_mhz": round(fmax / 1e6, 2), "seconds": round(time.perf_counter() - t, 1)})
+    designs = tuple(designs or DESIGNS)
+    jobs = []
+    if with_cores:
+        jobs += [("core", name) for name, _ in cores()]
+    jobs += [("design", (b, d)) for b in boards for d in designs]
+    rows, built, failures, errors = [], [], [], []
+    t0 = time.perf_counter()
+    say(f"building {len(jobs)} jobs on 2 processes: "
+        f"{sum(k == 'core' for k, _ in jobs)} cores (emit, lint, size, place and route alone), "
+        f"{sum(k == 'design' for k, _ in jobs)} board designs (bitstreams) ...")
+    with _pool() as pool:
+        futures = {}
+        for kind, what in jobs:
+            if kind == "core":
+                futures[pool.submit(_core_job, what, str(vdir))] = (kind, what)
+            else:
+                futures[pool.submit(_design_job, *what, str(out), str(vdir))] = (kind, what)
+        for n, f in enumerate(concurrent.futures.as_completed(futures), 1):
+            kind, what = futures[f]
+            label = what if kind == "core" else f"{what[1]} on {what[0]}"
+            try:
+                r = f.result()
+            except Exception as e:   # one failed job must not hide the others
+                errors.append(f"{label}: {e}")
+                say(f"[{n}/{len(jobs)}] {label}: FAILED ({str(e).splitlines()[0][:200]})")
+                continue
+            if kind == "core":
+                rows.append(r)
+                if r["lint"] != "clean" or r["fmax_mhz"] * 1e6 < THESIS_CLK_HZ:
+                    failures.append(r["core"])
+            else:
+                built.append(r)
+                if r["fmax_mhz"] is None or r["fmax_mhz"] < r["clk_mhz"]:
+                    failures.append(label)
+            say(f"[{n}/{len(jobs)}] {label}: done in {r['seconds']:.0f} s "
+                f"({time.perf_counter() - t0:.0f} s since the start)")
+    order = {name: i for i, (name, _) in enumerate(cores())}
+    rows.sort(key=lambda r: order[r["core"]])
+    built.sort(key=lambda r: (r["board"], designs.index(r["design"])))
     say("loopback on the host model (2000 packets, BER 1e-3, +1 % offset, 1 sample jitter) ...")
     lb = loopback.run(packets=2000, ber=1e-3, offset=0.01, jitter=1.0)
-    summary = {"cores": rows, "loopback": lb, "verilog": str(vdir)}
+    summary = {"cores": rows, "designs": built, "loopback": lb, "verilog": str(vdir),
+               "failures": failures, "errors": errors}
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    print_tables(rows, built, lb, THESIS_CLK_HZ)
+    print(f"Verilog in {vdir}, bitstreams in {out / 'boards'}, summary in {out / 'summary.json'}")
+    for e in errors:
+        print(f"FAILED: {e}")
+    if failures:
+        print(f"FAILED: {', '.join(failures)} (lint, fit or timing)")
+    return 1 if failures or errors else 0
 
-    w = max(len(r["core"]) for r in rows) + 2
-    print(f"{'core':<{w}}{'lint':<8}{'LC':>7}{'LUT4':>7}{'FF':>7}{'carry':>7}{'BRAM':>6}{'DSP':>5}"
-          f"{'Fmax MHz':>10}   (iCE40 UP5K: 5280 LC, 30 BRAM, 8 DSP; clock {THESIS_CLK_HZ / 1e6:.3f} MHz)")
-    for r in rows:
-        slow = "  TOO SLOW" if r["fmax_mhz"] * 1e6 < THESIS_CLK_HZ else ""
-        print(f"{r['core']:<{w}}{r['lint']:<8}{r['lc']:>7}{r['lut4']:>7}{r['ff']:>7}{r['carry']:>7}"
-              f"{r['ram']:>6}{r['dsp']:>5}{r['fmax_mhz']:>10.1f}{slow}")
+
+def print_tables(rows, built, lb, clk_hz):
+    if rows:
+        w = max(len(r["core"]) for r in rows) + 2
+        print(f"{'core':<{w}}{'lint':<8}{'LC':>7}{'LUT4':>7}{'FF':>7}{'carry':>7}{'BRAM':>6}{'DSP':>5}"
+              f"{'Fmax MHz':>10}   (each alone on an iCE40 UP5K: 5280 LC, 30 BRAM, 8 DSP; "
+              f"clock {clk_hz / 1e6:.3f} MHz)")
+        for r in rows:
+            slow = "  TOO SLOW" if r["fmax_mhz"] * 1e6 < clk_hz else ""
+            print(f"{r['core']:<{w}}{r['lint']:<8}{r['lc']:>7}{r['lut4']:>7}{r['ff']:>7}{r['carry']:>7}"
+                  f"{r['ram']:>6}{r['dsp']:>5}{r['fmax_mhz']:>10.1f}{slow}")
+    if built:
+        print()
+        print(f"{'design':<12}{'board':<12}{'LC (LUT)':>16}{'FF':>8}{'BRAM':>10}{'DSP':>9}"
+              f"{'Fmax MHz':>10}{'clock':>8}   bitstream")
+        for r in built:
+            def used(key):
+                v = r.get(key) or {}
+                return f"{v.get('used', '-')}/{v.get('available', '-')}" if v.get("available") else \
+                    str(v.get("used", "-"))
+            ok = "" if r["fmax_mhz"] and r["fmax_mhz"] >= r["clk_mhz"] else "  MISSES ITS CLOCK"
+            print(f"{r['design']:<12}{r['board']:<12}{used('lc'):>16}{used('ff'):>8}{used('bram'):>10}"
+                  f"{used('dsp'):>9}{r['fmax_mhz'] or 0:>10.1f}{r['clk_mhz']:>8.3f}   {r['bitstream']}{ok}")
     print(f"loopback: {lb['packets']} packets at {lb['bit_rate'] / 1e6:.3f} Mbit/s, "
           f"{lb['ok'] + lb['corrected']} received ({lb['corrected']} corrected), {lb['dropped']} dropped, "
           f"{lb['undetected']} undetected, latency {lb['latency_us_mean']:.1f} us mean")
-    print(f"Verilog in {vdir}, summary in {out / 'summary.json'}")
-    if failures:
-        print(f"FAILED: {', '.join(failures)} (lint or timing)")
-    return 1 if failures else 0

@@ -34,7 +34,9 @@ def fail(prog, message):
 
 #: name -> (module, one-line help)
 COMMANDS = {
-    "build": ("mlcms.commands.build", "generate Verilog (and bitstreams) and print the summary"),
+    "build": ("mlcms.commands.build", "build every core and board design (Verilog, bitstreams) and print the summary"),
+    "verilog": ("mlcms.commands.verilog", "write the Verilog of every core and design only, for any FPGA"),
+    "program": ("mlcms.commands.program", "load a built bitstream into a board (openFPGALoader)"),
     "loopback": ("mlcms.commands.loopback", "run the real-time link end to end"),
     "bench": ("mlcms.commands.bench", "run a benchmark and write build/bench/AREA.json"),
     "cpt": ("mlcms.commands.cpt", "contactless power transfer study (plots and summary)"),

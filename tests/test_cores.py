@@ -12,10 +12,11 @@ CORES = dict(cores())
 def test_every_subsystem_lists_its_cores():
     # removing a core from a list must be a decision, not an accident
     assert set(CORES) == {
-        "link_tx", "link_tx_triggered", "link_rx",
+        "link_tx", "link_tx_triggered", "link_rx", "link_packet_timer",
         "motion_quadrature", "motion_commutator_rotary", "motion_commutator_linear", "motion_commutator_3ch",
         "motion_dac_ad5754r", "motion_adc_ad7476a",
         "cpt_buffer_controller", "cpt_primary_selector",
+        "platform_watchdog", "ground_uart_rx", "ground_uart_tx", "ground_regfile", "ground_spi_frame",
     }
 
 

@@ -6,6 +6,7 @@ at its default 1.28 Mbit/s.
 
 from .params import THESIS_CLK_HZ
 from .receiver import Receiver
+from .timer import PacketTimer
 from .transmitter import Transmitter
 
 #: The thesis' default bit rate, bit/s.
@@ -18,3 +19,4 @@ def CORES():
     yield "link_tx_triggered", lambda: Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=BIT_RATE,
                                                    mode="triggered")
     yield "link_rx", lambda: Receiver(clk_hz=THESIS_CLK_HZ, bit_rate=BIT_RATE)
+    yield "link_packet_timer", lambda: PacketTimer()

@@ -1,0 +1,156 @@
+"""The ground FPGA design: a controller's port to the link, and the CPT coil selector.
+
+::
+
+    spi (real-time controller) -> SpiFrame --trigger--> Transmitter -> radio.tx
+                                     | data (latched late)    ^
+    uart (PC) <-> RegisterFile ------+-- downlink registers --+  (source: SPI or registers)
+                       ^    |  send / free-running trigger
+                       |    +-- selector x, y --> PrimarySelector -> cpt_primary.enable*, mode*
+                       |
+    radio.rx -> Receiver -> newest uplink payload, its age, counters -> RegisterFile, SpiFrame
+
+- Synchronised mode (the default): each SPI frame sends one downlink
+  packet; chip select falling triggers the transmitter, so START is on the
+  line while the frame is clocked in, and the payload is latched 16 bit
+  times later (``docs/spi-frame.md``). A frame that is too slow or cut short
+  is counted and never sent half-written.
+- Or from the PC: ``send`` in the register map sends one packet with the
+  downlink registers, ``tx_free`` sends back to back; ``source`` chooses
+  the payload (SPI frame or registers).
+- The newest valid uplink payload, its age in clock cycles and the link
+  counters are readable over the UART and in every SPI frame; no valid
+  uplink for ``uplink_timeout`` cycles raises ``uplink_lost``.
+- The CPT primary selector takes the platform position from the register
+  map (a new word on each write of ``selector_x`` or ``selector_y``).
+"""
+
+from amaranth import Cat, Module, Mux, Signal
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+from contract.checks import check_bool, check_int
+from contract.payload import MOTORS
+from hdl.cpt.cores import selector_parameters
+from hdl.cpt.selector import PrimarySelector
+from hdl.ground.regfile import RegisterFile, downlink_payload
+from hdl.ground.spi_frame import SpiFrame
+from hdl.link.receiver import Receiver
+from hdl.link.transmitter import Transmitter
+
+from .payload import UplinkLayout
+from .signatures import PrimarySignature, RadioSignature, SPISignature
+
+__all__ = ["GroundDesign"]
+
+UARTSignature = wiring.Signature({"tx": Out(1), "rx": In(1)})
+
+
+class GroundDesign(wiring.Component):
+    """The ground FPGA: link transmitter and receiver, SPI real-time port,
+    UART register map, CPT primary selector.
+
+    Parameters
+    ----------
+    clk_hz : int, Hz
+    bit_rate : int, bit/s
+    baud : int, Bd
+        UART rate (3 Mbaud: the iCEBreaker's and the ULX3S's USB bridges).
+    selector : bool
+        With the CPT primary selector (and its ``cpt_primary`` pins). The
+        iCEBreaker's UP5K is too small for it next to the rest
+        (``constraints/icebreaker.toml``): the register map then reads its
+        state as zero and ignores positions.
+
+    Attributes
+    ----------
+    radio, spi, cpt_primary : pin groups (``firmware/signatures.py``)
+    uart : Out(Signature(tx: Out(1), rx: In(1)))
+        The board's USB serial port.
+    leds : Out(2)
+        0: uplink alive; 1: a packet is on the line.
+    """
+
+    def __init__(self, *, clk_hz, bit_rate=1_280_000, baud=3_000_000, selector=True):
+        self.clk_hz = check_int(clk_hz, "Clock frequency", minimum=1)
+        self.bit_rate = check_int(bit_rate, "Bit rate", minimum=1)
+        self.baud = check_int(baud, "Baud rate", minimum=1)
+        self.selector = check_bool(selector, "Selector")
+        self._selector = selector_parameters(clk_hz)
+        members = {
+            "radio": Out(RadioSignature),
+            "spi": Out(SPISignature),
+            "uart": Out(UARTSignature),
+            "leds": Out(2),
+        }
+        if selector:
+            members["cpt_primary"] = Out(PrimarySignature(len(self._selector["layout"])))
+        super().__init__(members)
+
+    def elaborate(self, platform):
+        m = Module()
+        m.submodules.tx = tx = Transmitter(clk_hz=self.clk_hz, bit_rate=self.bit_rate, mode="triggered")
+        m.submodules.rx = rx = Receiver(clk_hz=self.clk_hz, bit_rate=self.bit_rate)
+        m.submodules.spi = spi = SpiFrame()
+        m.submodules.regs = regs = RegisterFile(clk_hz=self.clk_hz, baud=self.baud)
+
+        # pins
+        m.d.comb += [
+            spi.cs_n.eq(self.spi.cs_n), spi.sclk.eq(self.spi.sclk), spi.mosi.eq(self.spi.copi),
+            self.spi.cipo.eq(spi.miso),
+            regs.rx.eq(self.uart.rx), self.uart.tx.eq(regs.tx),
+            self.radio.tx.eq(tx.tx), self.radio.tx_en.eq(1), self.radio.rx_en.eq(1),
+            rx.rx.eq(self.radio.rx),
+        ]
+
+        # downlink: one packet per SPI frame, per `send`, or back to back
+        config = regs.link_config
+        m.d.comb += [
+            tx.trigger.eq(spi.trigger | regs.send | (config.tx_free & ~tx.busy)),
+            tx.data.payload.eq(Mux(config.source, downlink_payload(regs), spi.data.payload)),
+            spi.data.ready.eq(tx.data.ready & ~config.source),
+        ]
+
+        # uplink: the newest valid payload (the receiver holds it), its age
+        wiring.connect(m, rx.packet, spi.uplink)
+        up = UplinkLayout(rx.packet.payload.data)
+        age = Signal(32)
+        with m.If(rx.packet.valid):
+            m.d.sync += age.eq(0)
+        with m.Elif(age != (1 << 32) - 1):
+            m.d.sync += age.eq(age + 1)
+        lost = Signal(init=1)
+        m.d.sync += lost.eq(age >= regs.uplink_timeout)
+        m.d.comb += [getattr(regs, f"uplink_position{i}").eq(up[f"position{i}"]) for i in range(MOTORS)]
+        m.d.comb += [getattr(regs.uplink_flags, f"enabled{i}").eq(up[f"enabled{i}"]) for i in range(MOTORS)]
+        m.d.comb += [
+            regs.uplink_flags.watchdog.eq(up.watchdog),
+            regs.uplink_age.eq(age),
+            regs.link_status.uplink_lost.eq(lost),
+            regs.link_status.tx_busy.eq(tx.busy),
+            spi.link_status.eq(Cat(lost, tx.busy)),
+            regs.tx_overruns.eq(tx.overruns),
+        ]
+        for name in ("start_seen", "ok", "corrected", "ecc", "code", "crc"):
+            m.d.comb += getattr(regs, f"rx_{name}").eq(getattr(rx.stats, name))
+
+        # CPT primary selector, from the register map
+        if not self.selector:
+            m.d.comb += [self.leds[0].eq(~lost), self.leds[1].eq(tx.busy)]
+            return m
+        m.submodules.selector = sel = PrimarySelector(**self._selector)
+        m.d.comb += [
+            sel.position.valid.eq(regs.selector_x_written | regs.selector_y_written),
+            sel.position.payload.x.eq(regs.selector_x),
+            sel.position.payload.y.eq(regs.selector_y),
+            regs.selector_state.enable.eq(sel.enable),
+            regs.selector_state.mode.eq(sel.mode),
+            regs.selector_state.busy.eq(sel.busy),
+        ]
+        for i in range(len(self._selector["layout"])):
+            m.d.comb += [getattr(self.cpt_primary, f"enable{i}").eq(sel.enable[i]),
+                         getattr(self.cpt_primary, f"mode{i}").eq(sel.mode[i])]
+
+        m.d.comb += [self.leds[0].eq(~lost), self.leds[1].eq(tx.busy)]
+        return m
+

@@ -1,0 +1,49 @@
+"""``mlcms verilog --out DIR``: Verilog of every core and design, for any FPGA.
+
+Only Verilog: no pins, no bitstream. Each board design is emitted
+board-independent (its pin groups are ports named ``radio__tx`` ...),
+for the thesis' 24.756 MHz clock unless ``--clk-hz`` says otherwise.
+"""
+
+import sys
+
+from ..cli import UsageError
+
+
+def add_arguments(p):
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for the .v files")
+    p.add_argument("--clk-hz", type=int, default=24_756_000,
+                   help="design clock of the board designs, Hz (default 24756000)")
+
+
+def check(args):
+    from pathlib import Path
+
+    from contract.checks import check_int
+
+    check_int(args.clk_hz, "argument --clk-hz: clock frequency", minimum=20_480_000)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"argument --out: {args.out} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"argument --out: cannot make {args.out} ({e.strerror})") from None
+
+
+def run(args):
+    from pathlib import Path
+
+    from firmware.designs import DESIGNS, design
+
+    from ..build import cores
+    from ..toolchain import emit
+
+    out = Path(args.out)
+    items = [(name, make) for name, make in cores()]
+    items += [(name, (lambda n=name: design(n, args.clk_hz))) for name in DESIGNS]
+    for i, (name, make) in enumerate(items, 1):
+        print(f"[{i}/{len(items)}] {name}", file=sys.stderr, flush=True)
+        (out / f"{name}.v").write_text(emit(make(), name))
+    print(f"{len(items)} Verilog files in {out}")
+    return 0
