@@ -27,14 +27,32 @@ def hold(f, fs):
     return (1 - np.exp(-1j * w * T)) / (1j * w * T)
 
 
+_PHI_CACHE = {}
+
+
 def delay_response(f, delays):
-    """``E[e^{-j w d}]`` over the delay samples ``delays`` (s) at frequencies ``f``."""
+    """``E[e^{-j w d}]`` over the delay samples ``delays`` (s) at frequencies ``f``.
+
+    Delays are binned to 0.25 us (0.2 deg at 2 kHz); the result on a grid is
+    cached by the delays' bytes (a study asks for the same one several times).
+    """
     d = np.asarray(delays, dtype=float).ravel()
     if d.size == 0:
         return np.ones(np.shape(f), dtype=complex)
-    vals, counts = np.unique(np.round(d * 1e7) / 1e7, return_counts=True)  # 0.1 us bins
-    w = 2 * np.pi * np.asarray(f, dtype=float)[..., None]
-    return (np.exp(-1j * w * vals) * counts).sum(axis=-1) / counts.sum()
+    f = np.asarray(f, dtype=float)
+    key = None
+    if f.ndim == 1 and f.size > 16:
+        key = (hash(d.tobytes()), d.size, f.size, float(f[0]), float(f[-1]))
+        if key in _PHI_CACHE:
+            return _PHI_CACHE[key]
+    vals, counts = np.unique(np.round(d * 4e6) / 4e6, return_counts=True)
+    w = 2 * np.pi * f[..., None]
+    out = (np.exp(-1j * w * vals) * counts).sum(axis=-1) / counts.sum()
+    if key is not None:
+        if len(_PHI_CACHE) > 256:
+            _PHI_CACHE.clear()
+        _PHI_CACHE[key] = out
+    return out
 
 
 def margins(L, grid=GRID):

@@ -48,8 +48,9 @@ def config(name, bit_rate=None, **kw):
     return LoopConfig(bit_rate=bit_rate, **{**CONFIGS[name], **kw})
 
 
-def loop_without_controller(cfg, plant, delays=()):
-    """Everything in the open loop but ``C``: hold, computation, link delays, amplifier, plant."""
+def loop_without_controller(cfg, plant, delays=(), extra=0.0):
+    """Everything in the open loop but ``C``: hold, computation, link delays
+    (plus a constant ``extra`` s), amplifier, plant."""
     fs = cfg.fs
     on_grid = analysis.delay_response(analysis.GRID, delays)  # the costly part, once
     cached = {analysis.GRID.shape: on_grid, analysis.TUNE_GRID.shape: on_grid[::5]}
@@ -59,7 +60,7 @@ def loop_without_controller(cfg, plant, delays=()):
         phi = cached.get(f.shape) if f.ndim == 1 and f.size > 1 and f[0] == analysis.GRID[0] else None
         if phi is None:
             phi = analysis.delay_response(f, delays)
-        return (analysis.hold(f, fs) * np.exp(-2j * np.pi * f * cfg.compute_time)
+        return (analysis.hold(f, fs) * np.exp(-2j * np.pi * f * (cfg.compute_time + extra))
                 * phi * plant.response(f))
     return L
 
@@ -77,8 +78,8 @@ def controller_for(cfg, plant):
     return _DESIGNS[key]
 
 
-def open_loop(cfg, plant, design, delays=()):
-    base = loop_without_controller(cfg, plant, delays)
+def open_loop(cfg, plant, design, delays=(), extra=0.0):
+    base = loop_without_controller(cfg, plant, delays, extra)
     return lambda f: design.response(f, cfg.fs) * base(f)
 
 
@@ -121,7 +122,7 @@ def evaluate(name, bit_rate, plant=Plant(), move=Move(), seed=1, bandwidth=True,
     if cfg.wired:
         two = m
     else:
-        two = analysis.margins(open_loop(cfg, plant, design, d + 2 * lt.packet_period(cfg.bit_rate)))
+        two = analysis.margins(open_loop(cfg, plant, design, d, extra=2 * lt.packet_period(cfg.bit_rate)))
     dl = tr.delay[np.isfinite(tr.delay)]
     bw = max_bandwidth(cfg, plant, d) if bandwidth else float("nan")
     return Result(name, bit_rate, tr, m, two,

@@ -69,7 +69,7 @@ def _nyquist(out, key, title):
 
     fig, ax = figure(1, 2, figsize=(11, 5))
     plant = Plant()
-    f = np.geomspace(10, 3000, 3000)
+    f = np.geomspace(10, 3000, 1500)
     th = np.linspace(0, 2 * np.pi, 200)
     for a, lim in ((ax[0], 3.0), (ax[1], 1.3)):
         a.plot(np.cos(th), np.sin(th), color="0.7", lw=0.6, label="unit circle")
@@ -77,9 +77,8 @@ def _nyquist(out, key, title):
         for rate, r in [(0, out["results"]["wired"][0])] + list(out["results"]["thesis"].items()):
             cfg = study.config("wired" if not rate else "thesis", rate or None)
             d = np.zeros(1) if not rate else r.trace.delays
-            if rate and key == "two_losses":
-                d = d + 2 * study.lt.packet_period(rate)
-            L = study.open_loop(cfg, plant, study.controller_for(cfg, plant), d)(f)
+            extra = 2 * study.lt.packet_period(rate) if rate and key == "two_losses" else 0.0
+            L = study.open_loop(cfg, plant, study.controller_for(cfg, plant), d, extra)(f)
             m = r.two_losses if key == "two_losses" else r.margins
             a.plot(L.real, L.imag, color=RATE_COLOURS[rate], lw=0.9,
                    label=f"{rate_label(rate)}: PM {m['phase_margin_deg']:.1f} deg, GM {m['gain_margin_db']:.1f} dB")
