@@ -147,15 +147,19 @@ def loss_ratio(ber, start_tolerance=0, packets=100_000, seed=11):
     while done < packets:
         n = min(50_000, packets - done)
         p = rng.integers(0, 2**64, size=n, dtype=np.uint64, endpoint=False)
-        bits = encode_packets(p)
-        flips = rng.random(bits.shape) < ber
-        bits = bits ^ flips.astype(np.uint8)
+        flips = rng.random((n, PACKET_BITS)) < ber
+        # a packet without a flipped bit is received: decode only the others
+        hit = flips.any(axis=1)
+        done += n
+        if not hit.any():
+            continue
+        p = p[hit]
+        bits = encode_packets(p) ^ flips[hit].astype(np.uint8)
         start_err = np.count_nonzero(bits[:, :START_BITS] != START_ARRAY, axis=1)
         got, status = decode_packets(bits[:, START_BITS:])
         ok = (start_err <= start_tolerance) & (status <= 1)
         lost += int(np.count_nonzero(~ok))
         undetected += int(np.count_nonzero(ok & (got != p)))
-        done += n
     return lost / packets, undetected / packets
 
 

@@ -47,9 +47,9 @@ class PIDDesign:
 
     def continuous(self):
         """``(num, den)`` polynomials of ``C(s)`` in descending powers."""
-        num = self.gain * np.polymul([1.0, self.w_i], [1.0 / self.w_d, 1.0])
+        num = self.gain * np.convolve([1.0, self.w_i], [1.0 / self.w_d, 1.0])
         lp = [1.0 / self.w_lp ** 2, 2 * LOWPASS_DAMPING / self.w_lp, 1.0]
-        den = np.polymul([1.0, 0.0], np.polymul([1.0 / self.w_p, 1.0], lp))
+        den = np.convolve([1.0, 0.0], np.convolve([1.0 / self.w_p, 1.0], lp))
         return num, den
 
     def discrete(self, fs):

@@ -50,18 +50,32 @@ def config(name, bit_rate=None, **kw):
 
 def loop_without_controller(cfg, plant, delays=(), extra=0.0):
     """Everything in the open loop but ``C``: hold, computation, link delays
-    (plus a constant ``extra`` s), amplifier, plant."""
+    (plus a constant ``extra`` s), amplifier, plant.
+
+    The tuner evaluates this thousands of times: on the margin grids it is
+    computed once, elsewhere from the binned delays.
+    """
     fs = cfg.fs
-    on_grid = analysis.delay_response(analysis.GRID, delays)  # the costly part, once
+    d = np.asarray(delays, dtype=float).ravel()
+    vals, counts = (np.unique(np.round(d * 4e6) / 4e6, return_counts=True) if d.size
+                    else (np.zeros(1), np.ones(1)))
+    weights = counts / counts.sum()
+
+    def direct(f):
+        f = np.asarray(f, dtype=float)
+        w = 2 * np.pi * f
+        phi = (np.exp(-1j * w[..., None] * vals) * weights).sum(axis=-1)
+        return (analysis.hold(f, fs) * np.exp(-1j * w * (cfg.compute_time + extra))
+                * phi * plant.response(f))
+
+    on_grid = direct(analysis.GRID)
     cached = {analysis.GRID.shape: on_grid, analysis.TUNE_GRID.shape: on_grid[::5]}
 
     def L(f):
         f = np.asarray(f, dtype=float)
-        phi = cached.get(f.shape) if f.ndim == 1 and f.size > 1 and f[0] == analysis.GRID[0] else None
-        if phi is None:
-            phi = analysis.delay_response(f, delays)
-        return (analysis.hold(f, fs) * np.exp(-2j * np.pi * f * (cfg.compute_time + extra))
-                * phi * plant.response(f))
+        if f.ndim == 1 and f.size > 1 and f[0] == analysis.GRID[0] and f.shape in cached:
+            return cached[f.shape]
+        return direct(f)
     return L
 
 
