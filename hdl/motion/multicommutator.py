@@ -24,16 +24,19 @@ def check_periods(value):
 def multicommutator_timing(counts_per_period, counter_bits=20, angle_bits=20, table_bits=8):
     """Schedule of a :class:`MultiCommutator`, without building one.
 
-    Returns a dict: ``loop_cycles`` (per channel: the loop of a single
-    :class:`~hdl.motion.commutator.Commutator` of that ratio, plus one),
+    Returns a dict: ``loop_cycles`` (per channel; all equal: sample, load,
+    one division over the widest channel's ``3 q n + wraps`` bits and
+    ``angle_bits`` more, then per phase what the single core does),
     ``latency_cycles`` (per channel, sampling edge to new outputs),
     ``sample_offsets`` (per channel, the cycle of its first sample after
     reset) and ``cycles_per_update`` (the round of all channels: the
     interval between two updates of any one channel), all in clock cycles.
     """
-    # a channel's loop is the single core's plus one cycle (LOAD)
-    loops = tuple(commutator_timing(c, counter_bits, angle_bits, table_bits)["cycles_per_update"] + 1
-                  for c in counts_per_period)
+    timing = [commutator_timing(c, counter_bits, angle_bits, table_bits) for c in counts_per_period]
+    x_bits = max(t["x_max"] for t in timing).bit_length()
+    # sample, load, divide (x's bits, then angle_bits), and per phase what the single core does
+    loop = 2 + x_bits + angle_bits + 2 * timing[0]["phase_cycles"]
+    loops = (loop,) * len(timing)
     return {
         "loop_cycles": loops,
         "latency_cycles": tuple(c - 1 for c in loops),
@@ -45,19 +48,29 @@ def multicommutator_timing(counts_per_period, counter_bits=20, angle_bits=20, ta
 class MultiCommutator(wiring.Component):
     """The commutator of :class:`~hdl.motion.commutator.Commutator` for several motors, time-shared.
 
-    One datapath (reduction, two restoring dividers, table fold and read,
-    interpolation, shift-add product) and one quarter-wave sine table serve
-    every channel in turn: channel 0, 1, ..., then 0 again. Each channel's
-    loop is the single core's loop for its ratio, state for state, with that
-    channel's constants (``3 q``, ``p``, ``3 p``, the wrap step, the
-    reduction's start and length) selected by the channel index, and one
-    cycle more: the sampled count and wrap correction are registered before
-    ``3 q n + wraps`` is formed (selecting the channel, stepping its wrap
-    correction and that product in one cycle would miss 24.756 MHz). So each
-    channel's angle and setpoints are exactly those of a single
-    :class:`Commutator` of its ratio given the same sampled inputs, one
-    cycle later. What is kept per channel: the previous count and the wrap
-    correction, the pending ``rezero``, and the output registers.
+    One datapath and one quarter-wave sine table serve every channel in
+    turn: channel 0, 1, ..., then 0 again, each for one loop of the same
+    length. The arithmetic is the single core's, with that channel's
+    constants (``3 q``, ``p``, ``3 p``, the wrap step) selected by the
+    channel index, so each channel's angle and setpoints are exactly those
+    of a single :class:`Commutator` of its ratio for the same sampled
+    inputs. The datapath is smaller than the single core's, and slower:
+
+    - one restoring division of ``x 2**angle_bits`` by ``3 p``, with
+      ``x = 3 q n + wraps``, fed ``x``'s bits first: its remainder after
+      them is ``r = x mod 3 p`` and its last ``angle_bits`` quotient bits
+      are ``theta_u``; no separate reduction;
+    - ``theta_v`` from ``theta_u`` and the remainder ``R`` instead of a
+      second divider: ``floor(A - B) = floor(A) - floor(B) - (frac(A) <
+      frac(B))`` with ``A = r 2**N / 3 p``, ``B = 2**N / 3``;
+    - interpolation by Horner's rule, product right-shifting with the
+      rounding half preloaded (no 42-bit shift registers, no rounding adder);
+    - the sampled count and wrap correction are registered before ``3 q n +
+      wraps`` is formed (channel select, wrap step and product in one
+      cycle missed 24.756 MHz).
+
+    What is kept per channel: the previous count and the wrap correction,
+    the pending ``rezero``, and the output registers.
 
     Channel ``k`` samples its inputs at cycles ``sample_offsets[k] + j
     cycles_per_update`` after reset (``position[k].ready`` high in that
@@ -137,7 +150,6 @@ class MultiCommutator(wiring.Component):
         consts = self.constants
         full = 1 << self.table_bits
         P_max = max(c["modulus"] for c in consts)
-        steps_max = max(c["mod_steps"] for c in consts)
 
         m.submodules.table = table = Memory(shape=unsigned(16), depth=full,
                                             init=quarter_sine_table(self.table_bits))
@@ -151,12 +163,9 @@ class MultiCommutator(wiring.Component):
             return Array(Const(v, range(max(values) + 1)) for v in values)[ch]
 
         P = pick("modulus")
-        p = pick("p")
         three_q = pick("q", lambda c, q: 3 * q)
         wrap_step = pick("wrap_step")
         wrap_back = pick("wrap_step", lambda c, w: c["modulus"] - w)
-        d_start = pick("mod_steps", lambda c, s: c["modulus"] << (s - 1))
-        mod_last = pick("mod_steps", lambda c, s: s - 1)
 
         # per channel: wrap tracking, pending rezero
         c_prev = [Signal(cb, name=f"c_prev_{k}") for k in range(n)]
@@ -178,12 +187,17 @@ class MultiCommutator(wiring.Component):
         wraps_r = Signal(range(P_max))
         amp = Signal(signed(16))
         off = Signal(N)
-        x = Signal(range(max(c["x_max"] for c in consts) + 1))
-        d = Signal(range(max(c["modulus"] << (c["mod_steps"] - 1) for c in consts) + 1))
+        W = max(c["x_max"] for c in consts).bit_length()
+        x = Signal(W)
         rem_u = Signal(range(2 * P_max))
-        rem_v = Signal(range(2 * P_max))
         quo_u = Signal(N)
         quo_v = Signal(N)
+        # V's angle without a second divider: with A = r 2**N / 3p and B = 2**N / 3 (a third of
+        # a turn), floor(A - B) = floor(A) - floor(B) - (frac(A) < frac(B)), where
+        # frac(A) = R / 3p (R the division's remainder) and frac(B) = (2**N mod 3) / 3; the
+        # (r - p) mod 3p of the single core only adds whole turns, lost mod 2**N.
+        third = (1 << N) // 3
+        v_borrow = pick("p", lambda c, p: p * ((1 << N) % 3))
 
         phase_v = Signal()                 # 0: computing u, 1: computing v
         theta = Signal(N)
@@ -192,7 +206,7 @@ class MultiCommutator(wiring.Component):
         frac = Signal(F)
         t0 = Signal(17)
         acc = Signal(range((1 << (16 + F)) + 1))     # interpolated sine, scale 2**(16 + F)
-        sh_d = Signal(range((1 << (16 + F)) + 1))
+        sh_d = Signal(range((1 << 16) + 1))         # t1 - t0
         sh_f = Signal(F)
         mag = Signal(16)
         # |A| sin, formed right-shifting: the partial sum's top part, then the bits shifted out
@@ -200,7 +214,7 @@ class MultiCommutator(wiring.Component):
         res_u = Signal(signed(16))
         theta_u = Signal(N)
         result = Signal(signed(16))
-        step = Signal(range(max(N, F, 16, steps_max) + 1))
+        step = Signal(range(W + N))
 
         top_prev, top_now = prev_now[cb - 2:], count[cb - 2:]
         wraps_next = Signal(range(P_max))
@@ -228,29 +242,17 @@ class MultiCommutator(wiring.Component):
                 m.next = "LOAD"
             with m.State("LOAD"):
                 # a cycle of its own: channel select, wrap step and product in one would miss 24.756 MHz
-                m.d.sync += [x.eq(count_r * three_q + wraps_r), d.eq(d_start), step.eq(mod_last)]
-                m.next = "MOD"
-            with m.State("MOD"):
-                with m.If(x >= d):
-                    m.d.sync += x.eq(x - d)
-                m.d.sync += [d.eq(d >> 1), step.eq(step - 1)]
-                with m.If(step == 0):
-                    m.next = "SPLIT"
-            with m.State("SPLIT"):
-                # x < 3p now: r for u, and r - p (mod 3p) for v (one third of a turn back)
-                m.d.sync += [
-                    rem_u.eq(x),
-                    rem_v.eq(Mux(x >= p, x - p, x + 2 * p)),
-                    step.eq(N - 1),
-                ]
+                m.d.sync += [x.eq(count_r * three_q + wraps_r), rem_u.eq(0), step.eq(W + N - 1)]
                 m.next = "DIV"
             with m.State("DIV"):
-                for rem, quo in ((rem_u, quo_u), (rem_v, quo_v)):
-                    twice = rem << 1
-                    with m.If(twice >= P):
-                        m.d.sync += [rem.eq(twice - P), quo.eq((quo << 1) | 1)]
-                    with m.Else():
-                        m.d.sync += [rem.eq(twice), quo.eq(quo << 1)]
+                # one restoring division of x 2**N by 3p, x's bits first: the remainder after
+                # them is r = x mod 3p, the last N quotient bits floor(r 2**N / 3p)
+                twice = Cat(x[W - 1], rem_u)
+                m.d.sync += x.eq(x << 1)
+                with m.If(twice >= P):
+                    m.d.sync += [rem_u.eq(twice - P), quo_u.eq((quo_u << 1) | 1)]
+                with m.Else():
+                    m.d.sync += [rem_u.eq(twice), quo_u.eq(quo_u << 1)]
                 m.d.sync += step.eq(step - 1)
                 with m.If(step == 0):
                     m.d.sync += phase_v.eq(0)
@@ -258,6 +260,8 @@ class MultiCommutator(wiring.Component):
             with m.State("FOLD"):
                 th = Signal(N)
                 m.d.comb += th.eq(Mux(phase_v, quo_v, quo_u) + off)
+                with m.If(~phase_v):
+                    m.d.sync += quo_v.eq(quo_u - third - (rem_u < v_borrow))
                 quadrant = th[N - 2:]
                 phi = th[:N - 2]
                 folded = Signal(N - 1)
@@ -278,18 +282,19 @@ class MultiCommutator(wiring.Component):
             with m.State("READ2"):
                 t1_now = Mux(idx >= full - 1, 1 << 16, rd.data)
                 m.d.sync += [
-                    acc.eq(t0 << F),
+                    acc.eq(t0),
                     sh_d.eq(Mux(idx == full, 0, t1_now - t0)),
                     sh_f.eq(frac),
                     step.eq(F - 1),
                 ]
                 m.next = "INTERP"
             with m.State("INTERP"):
-                with m.If(sh_f[0]):
-                    m.d.sync += acc.eq(acc + sh_d)
-                m.d.sync += [sh_d.eq(sh_d << 1), sh_f.eq(sh_f >> 1), step.eq(step - 1)]
+                # Horner, fraction MSB first: t0 2**F + (t1 - t0) frac after F steps
+                m.d.sync += [acc.eq((acc << 1) + Mux(sh_f[F - 1], sh_d, 0)),
+                             sh_f.eq(sh_f << 1), step.eq(step - 1)]
                 with m.If(step == 0):
-                    m.d.sync += [prod.eq(0), step.eq(15)]
+                    # the rounding half (2**(15 + F)), placed where 16 right shifts bring it
+                    m.d.sync += [prod.eq(1 << (31 + F)), step.eq(15)]
                     m.next = "PRODUCT0"
             with m.State("PRODUCT0"):
                 m.next = "PRODUCT"
@@ -299,7 +304,7 @@ class MultiCommutator(wiring.Component):
                 with m.If(step == 0):
                     m.next = "RESULT"
             with m.State("RESULT"):
-                rounded = (prod + (1 << (15 + F)))[16 + F:]
+                rounded = prod[16 + F:]            # |A| sin rounded half away from zero
                 value = Signal(signed(18))
                 m.d.comb += value.eq(Mux(neg, -rounded, rounded))
                 m.d.comb += result.eq(Mux(value > 32767, 32767, value))

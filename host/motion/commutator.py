@@ -141,8 +141,11 @@ class MultiCommutatorModel:
 
     Channel ``k`` has the arithmetic of a :class:`CommutatorModel` of its
     ratio (:attr:`channels` ``[k]``); the channels take turns, 0, 1, ...,
-    each for a loop of :attr:`loop_cycles` ``[k]`` cycles (the single core's
-    loop plus one), starting in cycle 0 after reset. In a channel's loop the
+    each for a loop of :attr:`loop_cycles` ``[k]`` cycles (sample, load, one
+    division of ``x 2**angle_bits`` over the widest channel's bits of ``x =
+    3 q n + wraps`` and ``angle_bits`` more, then per phase fold, two
+    reads, load, interpolation, product and result), starting in cycle 0
+    after reset. In a channel's loop the
     first cycle samples its inputs (``position[k].ready``), the last one
     strobes ``phases[k].valid`` and writes its outputs.
 
@@ -168,7 +171,9 @@ class MultiCommutatorModel:
         self.channels = tuple(CommutatorModel(c, counter_bits=counter_bits, angle_bits=angle_bits,
                                               table_bits=table_bits) for c in cpps)
         self.counts_per_period = cpps
-        self.loop_cycles = tuple(c.cycles_per_update + 1 for c in self.channels)
+        x_bits = max(3 * c.q * ((1 << counter_bits) - 1) + c.modulus - 1 for c in self.channels).bit_length()
+        loop = 2 + x_bits + angle_bits + 2 * (6 + self.channels[0].frac_bits + 16)
+        self.loop_cycles = (loop,) * len(cpps)
         self.latency_cycles = tuple(c - 1 for c in self.loop_cycles)
         self.sample_offsets = tuple(sum(self.loop_cycles[:k]) for k in range(len(cpps)))
         self.cycles_per_update = sum(self.loop_cycles)

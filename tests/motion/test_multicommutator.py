@@ -4,6 +4,7 @@
 import json
 from fractions import Fraction
 
+import numpy as np
 import pytest
 
 from hdl.motion.multicommutator import MultiCommutator, multicommutator_timing
@@ -78,3 +79,19 @@ def test_three_motors_match_model_and_float_math_and_update_at_50_khz(sim_name, 
     assert len({tuple(i) for i in result["cycles_per_update_measured"]}) == 1
     (interval,), = {tuple(i) for i in result["cycles_per_update_measured"]}
     assert CLK_HZ / interval >= 50e3
+
+
+@pytest.mark.parametrize("angle_bits", [19, 20])
+@pytest.mark.parametrize("cpp", [LINEAR, ROTARY], ids=["linear", "rotary"])
+def test_v_angle_from_u_quotient_and_remainder_is_exact_at_every_position(cpp, angle_bits):
+    """The identity the core uses instead of a second divider, at every r in 0 .. 3p - 1:
+    floor(((r - p) mod 3p) 2**N / 3p) = floor(r 2**N / 3p) - floor(2**N / 3) - (R < p (2**N mod 3))
+    mod 2**N, R being the remainder of r 2**N / 3p."""
+    p = Fraction(cpp).numerator
+    modulus = 3 * p
+    r = np.arange(modulus, dtype=np.int64)
+    quotient, remainder = np.divmod(r << angle_bits, modulus)
+    direct = (((r - p) % modulus) << angle_bits) // modulus
+    borrow = remainder < p * ((1 << angle_bits) % 3)
+    derived = (quotient - (1 << angle_bits) // 3 - borrow) % (1 << angle_bits)
+    assert np.array_equal(direct, derived)
