@@ -12,6 +12,8 @@ from . import figure
 
 #: One colour per thesis bit rate (bit/s), the same in every figure.
 RATE_COLOURS = {768_000: "#1b9e77", 1_024_000: "#d95f02", 1_280_000: "#7570b3", 1_536_000: "#e7298a"}
+#: and a marker each, since under independent errors the rates' points coincide
+RATE_MARKERS = {768_000: "o", 1_024_000: "s", 1_280_000: "^", 1_536_000: "D"}
 MODEL_COLOUR = "black"
 THESIS_COLOUR = "#b8860b"
 BOUND_COLOUR = "#ff3030"
@@ -49,7 +51,8 @@ def loss_vs_ber(sweep, model, thesis_loss=0.01, thesis_corrected_share=0.5):
         errored = corr + loss
         share = np.divide(corr, errored, out=np.full_like(corr, np.nan), where=errored > 0)
         for ax, y in ((ax_loss, loss), (ax_corr, corr), (ax_share, share)):
-            ax.plot(ber, y, "o", ms=5, color=c, label=f"loopback, {_rate_label(int(rate))}")
+            ax.plot(ber, y, RATE_MARKERS.get(int(rate), "o"), ms=7, mfc="none", mew=1.4, color=c,
+                    label=f"loopback, {_rate_label(int(rate))}")
     mb = np.asarray(model["ber"])
     for key, ls, what in (("tolerance_1", "-", "START tolerance 1"), ("tolerance_0", "--", "exact START (thesis)")):
         ml = np.asarray(model[key]["loss"])
@@ -117,7 +120,9 @@ def tolerance_map(offsets, jitters, damaged, lost, bound):
         ax.set_xlim(extent[0], extent[1])
         ax.set_ylim(extent[2], extent[3])
     axes[0].set_ylabel("peak edge jitter, samples (worst case)")
-    axes[0].legend(loc="upper center", bbox_to_anchor=(1.1, -0.14), ncol=2, fontsize=8)
+    # below the axes: every cell of the map is data
+    for ax in axes:
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=1, fontsize=8)
     fig.suptitle("clock recovery under worst-case jitter (exact 16x tick, 1.28 Mbit/s, packets with 11-bit runs)",
                  fontsize=11)
     return fig
