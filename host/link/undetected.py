@@ -24,8 +24,8 @@ keeps only the terms of total weight ``s + w <= 3``.
 
 Everything here models a packet framed at its own START, as the
 Monte-Carlo bench does; a false START (a window that looks like START
-inside or across packets) is a separate and much rarer way to accept a
-wrong payload (``docs/link.md``).
+inside or across packets) is a separate way to accept a wrong payload,
+not computed here (``docs/link.md``).
 """
 
 from itertools import combinations
