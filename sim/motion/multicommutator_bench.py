@@ -79,9 +79,9 @@ def periods():
 @cocotb.test()
 async def matches_model_and_float_math(dut):
     """Independent random walks across the 2**20 wrap (over a turn of the counter each way
-    at 80 frames), one rezero per
-    channel after a homing jump, enable toggled, then the corner angles; every cycle
-    against the cycle model, every update within 2 LSB of float math."""
+    at 80 frames), one rezero per channel after a homing jump, enable toggled, then the
+    corner angles; every cycle against the cycle model, every update within 2 LSB of
+    float math."""
     rng = np.random.default_rng(P.get("seed", 1))
     cpps = periods()
     ref = MultiCommutatorModel(cpps)
