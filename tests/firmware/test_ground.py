@@ -1,0 +1,12 @@
+"""The ground design's benches (``sim/firmware/ground_bench.py``), one test per scenario,
+on one compile of the emitted top level (with the CPT primary selector)."""
+
+from .helpers import run
+
+
+def test_uart_commands_against_the_register_map():
+    assert run("ground", "uart_commands_against_the_register_map")
+
+
+def test_spi_frames_send_one_packet_each():
+    assert run("ground", "spi_frames_send_one_packet_each")

@@ -1,0 +1,16 @@
+"""The platform design's benches (``sim/firmware/platform_bench.py``), one test per scenario,
+all on one compile of the emitted top level."""
+
+from .helpers import run
+
+
+def test_setpoints_and_uplink_match_the_host_models():
+    assert run("platform", "setpoints_and_uplink_match_the_host_models")
+
+
+def test_the_watchdog_on_the_top_level():
+    assert run("platform", "the_watchdog_on_the_top_level")
+
+
+def test_a_bus_over_voltage_shorts_the_secondary_and_stops_the_motors():
+    assert run("platform", "a_bus_over_voltage_shorts_the_secondary_and_stops_the_motors")
