@@ -127,3 +127,15 @@ def test_spi_frame_bench_on_the_verilog(sim_name):
               key=(CLK_HZ, BIT_RATE),
               params={"clk_hz": CLK_HZ, "bit_rate": BIT_RATE,
                       "sclk_hz": [6_189_000, 6_000_000, 5_300_000], "slow_sclk_hz": 5_000_000})
+
+
+def test_cores_list_the_spi_frame_and_it_lints_clean(sim_name):
+    from hdl.ground.spi_cores import CORES
+    from mlcms.toolchain import emit, lint
+
+    cores = dict(CORES())
+    assert set(cores) == {"ground_spi_frame"}
+    text = emit(cores["ground_spi_frame"](), "ground_spi_frame")
+    assert text == emit(cores["ground_spi_frame"](), "ground_spi_frame")
+    ok, log = lint(text, "ground_spi_frame")
+    assert ok, log[-3000:]
