@@ -141,6 +141,7 @@ def _indexed(args):
 
 
 def _errors(ber, total, tol=0, chunk=1_000_000, seed=10):
+    chunk = max(100_000, min(chunk, total // 2))  # both cores even for small (quick) runs
     jobs = [(ber, min(chunk, total - i), seed + j, tol) for j, i in enumerate(range(0, total, chunk))]
     res = _pool_map(_error_chunk, jobs, f"  errors at BER {ber:g}", unit="Mpkt")
     sent = sum(r[0] for r in res)
@@ -218,8 +219,8 @@ def _floor(quick, mc_per_million):
     from host.link import undetected as U
     from host.link.packet import CHECK, PROTECTED_BITS
 
-    n1, n2 = (12, 8) if quick else (600, 300)
-    samples = 100_000 if quick else 6_000_000
+    n1, n2 = (8, 4) if quick else (600, 300)
+    samples = 50_000 if quick else 6_000_000
     rng = np.random.default_rng(31)
     out, sums = {}, {}
     for version, n in ((1, n1), (2, n2)):
@@ -424,8 +425,8 @@ def measure(quick):
     out["decode_packets_per_s"] = round(dec)
     out["loop_packets_per_s"] = round(loop)
 
-    sizes = {"1e-3": 2_000_000 if quick else 100_000_000, "1e-2": 1_000_000 if quick else 20_000_000,
-             "3e-2": 1_000_000 if quick else 10_000_000}
+    sizes = {"1e-3": 1_000_000 if quick else 100_000_000, "1e-2": 500_000 if quick else 20_000_000,
+             "3e-2": 500_000 if quick else 10_000_000}
     step("undetected errors (Monte-Carlo)")
     out["packets"], out["undetected_per_million"], out["undetected"], out["loss"] = {}, {}, {}, {}
     for key, ber in BERS.items():
@@ -463,7 +464,7 @@ def measure(quick):
 
     step("clock-recovery tolerance")
     offsets = np.round(np.arange(0.0025, 0.0601, 0.0025), 4).tolist()
-    pk = 20 if quick else 120
+    pk = 10 if quick else 120
     out["dcr_tolerance"] = {"exact_tick": {}, "thesis_clock": {}}
     for j in (0, 1, 2, 3):
         out["dcr_tolerance"]["exact_tick"][f"jitter_{j}"] = _dcr_tolerance(
@@ -491,7 +492,7 @@ def measure(quick):
     out["reserved_check_v2"] = reserved
 
     step("loss against BER")
-    packets = 400 if quick else 4000
+    packets = 200 if quick else 4000
     jobs = [(rate, ber, packets, 40 + k) for k, (rate, ber) in
             enumerate((r, b) for r in RATES for b in SWEEP_BERS)]
     res = iter(_pool_map(_sweep_job, jobs, "  loopback sweep", unit="run"))
