@@ -9,11 +9,6 @@ edge: the value each edge samples is never a race.
 from cocotb.triggers import ReadOnly, RisingEdge, Timer
 from cocotb.utils import get_sim_time
 
-#: The thesis' clock and the register map's baud rate.
-CLK_HZ = 24_756_000
-BAUD = 3_000_000
-PERIOD_PS = round(1e12 / CLK_HZ)
-
 
 async def off_grid():
     """Wait 1 ps if now is an even picosecond (see the module docstring)."""
