@@ -150,7 +150,7 @@ def run_hdl(args, quiet=None):
     top = LinkLoopback(tx_clk_hz=args.clk_hz, rx_clk_hz=args.clk_hz, bit_rate=args.bit_rate,
                        start_tolerance=args.start_tolerance)
     sim = toolchain.simulator()
-    say(f"building the loopback design ({sim}; a first build takes about a minute) ...")
+    say(f"building the loopback design ({sim}; a first build compiles it: 1.5 min on this 2-core machine, busy) ...")
     waves = args.waves is not None
     d = toolchain.compile_design("link_loopback", {"link_loopback.v": toolchain.emit(top, "link_loopback")},
                                  "link_loopback", waves=waves)

@@ -9,16 +9,14 @@ import random
 import cocotb
 
 from host.cpt.buffer import BufferController
-from sim.cpt.common import after_drive, edge, env_int, params, start
+from sim.cpt.common import P, after_drive, core_params, edge, start
 
 OUTPUTS = ("shorted", "fault", "fault_over", "fault_range", "fault_timeout", "errors")
 
 
 def params_rate():
-    """Share of cycles that carry an ADC word (``VALID_RATE``, default 0.25)."""
-    import os
-
-    return os.environ.get("VALID_RATE", "0.25")
+    """Share of cycles that carry an ADC word (``valid_rate``, default 0.25)."""
+    return P.get("valid_rate", 0.25)
 
 
 class Driver:
@@ -26,7 +24,7 @@ class Driver:
 
     def __init__(self, dut):
         self.dut = dut
-        self.model = BufferController(**params())
+        self.model = BufferController(**core_params())
         self.cycle = 0
         self.trace = []
 
@@ -62,13 +60,13 @@ async def random_bus_matches_model(dut):
     """A noisy bus wandering over both thresholds, silences, garbage and clears."""
     drv = Driver(dut)
     await drv.begin()
-    rnd = random.Random(env_int("SEED", 1))
+    rnd = random.Random(P.get("seed", 1))
     m = drv.model
     c = m.codes
     code = (c["low"] + c["high"]) // 2
     silence = chatter = 0
     rate = float(params_rate())
-    for _ in range(env_int("CYCLES", 20000)):
+    for _ in range(P.get("cycles", 20000)):
         if silence:
             silence -= 1
             await drv.cycle_with(False, code, rnd.random() < 0.002)

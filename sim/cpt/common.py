@@ -1,48 +1,40 @@
-"""Clock, reset and parameter passing shared by the CPT benches.
+"""The CPT benches' cycle discipline, on the shared harness (:mod:`sim.harness`).
 
-Cycle discipline: inputs are driven 2 ns after a rising edge, outputs are read
-1 ns after the next one, and the host model is stepped once per edge with the
-inputs that edge sampled, so the comparison is cycle for cycle.
+Inputs are driven 2 ns after a rising edge (:data:`sim.harness.DRIVE_NS`),
+outputs are read once the next edge has settled, and the host model is
+stepped once per edge with the inputs that edge sampled, so the comparison is
+cycle for cycle. Parameters (:func:`sim.harness.params`): ``core`` (the
+core's keyword parameters), ``seed``, ``cycles``, ``valid_rate``.
 """
 
-import json
-import os
+from cocotb.triggers import Timer
 
-from cocotb.clock import Clock
-from cocotb.triggers import RisingEdge, Timer
+from sim.harness import DRIVE_NS, Bench, params
 
-PERIOD_NS = 10
+__all__ = ["P", "core_params", "start", "edge", "after_drive"]
 
-
-def params():
-    """The core's parameters, passed by the pytest side as JSON in ``CPT_PARAMS``."""
-    return json.loads(os.environ["CPT_PARAMS"])
+P = params()
 
 
-def env_int(name, default):
-    return int(os.environ.get(name, default))
+def core_params():
+    """The core's keyword parameters, as the pytest side built it."""
+    return dict(P["core"])
 
 
 async def start(dut):
-    """Start the clock and hold the synchronous reset for three edges.
-
-    Returns with inputs sampled by the next edge: the first edge after
-    reset, which the model's first ``step`` stands for.
-    """
-    Clock(dut.clk, PERIOD_NS, unit="ns").start()
-    dut.rst.value = 1
-    for _ in range(3):
-        await RisingEdge(dut.clk)
-    await Timer(2, unit="ns")
-    dut.rst.value = 0
+    """Start the bench; return with inputs sampled by the next edge (the
+    first edge after reset, which the model's first ``step`` stands for)."""
+    bench = Bench(dut)
+    await bench.start()
+    dut._bench = bench
+    return bench
 
 
 async def edge(dut):
     """Wait for the next rising edge and until its outputs have settled."""
-    await RisingEdge(dut.clk)
-    await Timer(1, unit="ns")
+    await dut._bench.edge()
 
 
 async def after_drive(dut):
-    """From 1 ns after an edge to the 2 ns point where inputs are driven."""
-    await Timer(1, unit="ns")
+    """From the settled edge to the point where inputs are driven."""
+    await Timer(DRIVE_NS, unit="ns")

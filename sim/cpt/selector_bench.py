@@ -10,7 +10,7 @@ import random
 import cocotb
 
 from host.cpt.selector import PrimarySelector
-from sim.cpt.common import after_drive, edge, env_int, params, start
+from sim.cpt.common import P, after_drive, core_params, edge, start
 from sim.cpt.properties import check_break_before_make
 
 
@@ -18,7 +18,7 @@ class Driver:
     def __init__(self, dut):
         self.dut = dut
         self.model = PrimarySelector(**{k: (tuple(tuple(r) for r in v) if k == "layout" else v)
-                                        for k, v in params().items()})
+                                        for k, v in core_params().items()})
         self.cycle = 0
         self.trace = []
 
@@ -65,13 +65,13 @@ async def random_trajectories_match_model_and_break_before_make(dut):
     drv = Driver(dut)
     await drv.begin()
     m = drv.model
-    rnd = random.Random(env_int("SEED", 1))
+    rnd = random.Random(P.get("seed", 1))
     x0, x1, y0, y1 = _bounds(m.layout)
     margin = max(4, m.dead_zone)
     x, y = (x0 + x1) // 2, (y0 + y1) // 2
     vx = vy = 0
     edges_x = sorted({v for r in m.layout for v in r[:2]})
-    for _ in range(env_int("CYCLES", 20000)):
+    for _ in range(P.get("cycles", 20000)):
         r = rnd.random()
         if r < 0.002:                      # jump anywhere, also off the layout
             x = rnd.randint(x0 - margin, x1 + margin)

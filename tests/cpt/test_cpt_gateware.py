@@ -1,14 +1,11 @@
 """The CPT cores: parameter checks, lint, and the cocotb benches on their Verilog."""
 
-import json
-
 import pytest
 
 from hdl.cpt.buffer import BufferController
 from hdl.cpt.selector import PrimarySelector
 from host.cpt import selector as selector_model
-from mlcms.hdltools import emit, verilator_lint
-from sim.formal import component_ports
+from mlcms.toolchain import emit, lint, run_bench
 
 # Small-but-real sizes: short times so that random runs see many events.
 BUFFER = dict(adc_bits=12, vref=2.5, divider=1 / 30, v_low=57.5, v_high=58.5, v_over=61.0,
@@ -21,33 +18,9 @@ SELECTOR_MINIMAL = dict(layout=((-5, 5, -5, 5), (5, 15, -5, 5), (-5, 5, 5, 15)),
                         dead_time=3, mode_lead=1, position_bits=6)
 
 
-def _build(core, name):
-    from sim import runner
-
-    return runner.build(name, {f"{name}.v": _verilog(core, name)}, name)
-
-
-def _verilog(core, name):
-    # The always_ready streams' constant ``ready`` is no port: name the
-    # signal ports (Amaranth 0.5 refuses a Const in a top level's ports).
-    return emit(core, name, ports=component_ports(core))
-
-
-def _run(build_dir, top, module, test, params, **env):
-    from sim import runner
-
-    return runner.run(build_dir, top, module, testcase=test,
-                      env={"CPT_PARAMS": json.dumps(params), **env})
-
-
-@pytest.fixture(scope="module")
-def buffer_build(sim_name):
-    return _build(BufferController(**BUFFER), "cpt_buffer")
-
-
-@pytest.fixture(scope="module")
-def selector_build(sim_name):
-    return _build(PrimarySelector(**SELECTOR), "cpt_selector")
+def _run(name, make, core, test, **params):
+    return run_bench(name, lambda: make(**core), f"sim.cpt.{name.split('_')[1]}_bench", testcase=test,
+                     params={"core": core, **params}, key=tuple(sorted(map(repr, core.items()))))
 
 
 @pytest.mark.parametrize("test", [
@@ -57,8 +30,8 @@ def selector_build(sim_name):
     "over_voltage_and_garbage_words_fail_safe_and_are_counted",
     "chatter_is_limited_by_the_minimum_times",
 ])
-def test_buffer_controller_matches_model_cycle_for_cycle(buffer_build, test):
-    _run(buffer_build, "cpt_buffer", "sim.cpt.buffer_bench", test, BUFFER, CYCLES=15000)
+def test_buffer_controller_matches_model_cycle_for_cycle(sim_name, test):
+    _run("cpt_buffer", BufferController, BUFFER, test, cycles=15000)
 
 
 @pytest.mark.parametrize("test", [
@@ -66,21 +39,19 @@ def test_buffer_controller_matches_model_cycle_for_cycle(buffer_build, test):
     "handover_happens_at_the_dead_zone_edges",
     "reset_while_on_drops_the_enable_and_holds_the_relay",
 ])
-def test_primary_selector_matches_model_cycle_for_cycle(selector_build, test):
-    _run(selector_build, "cpt_selector", "sim.cpt.selector_bench", test, SELECTOR, CYCLES=15000)
+def test_primary_selector_matches_model_cycle_for_cycle(sim_name, test):
+    _run("cpt_selector", PrimarySelector, SELECTOR, test, cycles=15000)
 
 
 def test_buffer_controller_with_minimal_timings_matches_model(sim_name):
-    build = _build(BufferController(**BUFFER_MINIMAL), "cpt_buffer_min")
     # A one-cycle watchdog needs a word on every cycle outside the silences.
-    _run(build, "cpt_buffer_min", "sim.cpt.buffer_bench", "random_bus_matches_model", BUFFER_MINIMAL,
-         CYCLES=15000, VALID_RATE=1.0)
+    _run("cpt_buffer", BufferController, BUFFER_MINIMAL, "random_bus_matches_model",
+         cycles=15000, valid_rate=1.0)
 
 
 def test_primary_selector_with_minimal_timings_matches_model(sim_name):
-    build = _build(PrimarySelector(**SELECTOR_MINIMAL), "cpt_selector_min")
-    _run(build, "cpt_selector_min", "sim.cpt.selector_bench",
-         "random_trajectories_match_model_and_break_before_make", SELECTOR_MINIMAL, CYCLES=5000)
+    _run("cpt_selector", PrimarySelector, SELECTOR_MINIMAL,
+         "random_trajectories_match_model_and_break_before_make", cycles=5000)
 
 
 def test_thesis_cores_emit_lint_clean_verilog():
@@ -88,7 +59,7 @@ def test_thesis_cores_emit_lint_clean_verilog():
 
     names = []
     for name, make in CORES():
-        ok, out = verilator_lint(_verilog(make(), name), name)
+        ok, out = lint(emit(make(), name), name)
         assert ok, out
         names.append(name)
     assert names == ["cpt_buffer_controller", "cpt_primary_selector"]
@@ -109,7 +80,8 @@ def test_input_streams_are_always_ready_and_the_adc_core_connects():
     m.submodules.buffer = buffer
     m.submodules.selector = selector
     wiring.connect(m, adc.sample, buffer.adc)
-    assert "connected" in emit(m, "connected", ports=[buffer.shorted, selector.enable])
+    assert "connected" in emit(m, "connected", ports={"shorted": (buffer.shorted, None),
+                                                      "enable": (selector.enable, None)})
 
 
 def test_gateware_thesis_layout_is_the_host_models_layout():
