@@ -53,6 +53,7 @@ def _core_job(name, vdir):
     from .toolchain import emit, ice40_fmax, ice40_stat, lint
 
     t = time.perf_counter()
+    say(f"  {name}: emit, lint, synthesise, place and route alone ...")
     make = dict(cores())[name]
     text = emit(make(), name)
     (Path(vdir) / f"{name}.v").write_text(text)
@@ -73,6 +74,7 @@ def _design_job(board_name, design_name, out, vdir):
     from .toolchain import emit
 
     t = time.perf_counter()
+    say(f"  {design_name} on {board_name}: synthesise, place, route, pack (minutes) ...")
     brd = board(board_name)
     options = brd.options(design_name)
     d = design(design_name, brd.clk_hz, brd.baud, **options)
@@ -100,10 +102,10 @@ def build_all(out=None, boards=("icebreaker",), designs=None, with_cores=True):
     vdir = out / "verilog"
     vdir.mkdir(parents=True, exist_ok=True)
     designs = tuple(designs or DESIGNS)
-    jobs = []
+    # the board designs first: they take longest, so two processes finish together
+    jobs = [("design", (b, d)) for b in boards for d in designs]
     if with_cores:
         jobs += [("core", name) for name, _ in cores()]
-    jobs += [("design", (b, d)) for b in boards for d in designs]
     rows, built, failures, errors = [], [], [], []
     t0 = time.perf_counter()
     say(f"building {len(jobs)} jobs on 2 processes: "
