@@ -95,3 +95,13 @@ def test_v_angle_from_u_quotient_and_remainder_is_exact_at_every_position(cpp, a
     borrow = remainder < p * ((1 << angle_bits) % 3)
     derived = (quotient - (1 << angle_bits) // 3 - borrow) % (1 << angle_bits)
     assert np.array_equal(direct, derived)
+
+
+@pytest.mark.parametrize("cpp, measured", [(ROTARY, 93), (LINEAR, 92)], ids=["rotary", "linear"])
+def test_model_loop_of_one_motor_is_the_single_cores(cpp, measured):
+    """``CommutatorModel.cycles_per_update`` (new, for the schedule) against the single core's
+    loop, as the gateware computes it and as measured on its Verilog (docs/motion.md)."""
+    from hdl.motion.commutator import commutator_timing
+    from host.motion.commutator import CommutatorModel
+
+    assert CommutatorModel(cpp).cycles_per_update == commutator_timing(cpp)["cycles_per_update"] == measured
