@@ -114,9 +114,10 @@ class GroundDesign(wiring.Component):
         # uplink: the newest valid payload (the receiver holds it), its age
         wiring.connect(m, rx.packet, spi.uplink)
         up = UplinkLayout(rx.packet.payload.data)
-        age = Signal(32)
+        # cycles since the newest packet's valid cycle, as the SPI frame counts
+        age = Signal(32, init=(1 << 32) - 1)
         with m.If(rx.packet.valid):
-            m.d.sync += age.eq(0)
+            m.d.sync += age.eq(1)
         with m.Elif(age != (1 << 32) - 1):
             m.d.sync += age.eq(age + 1)
         lost = Signal(init=1)
