@@ -1,0 +1,23 @@
+"""The host driver of the ground design (``docs/driver.md``).
+
+- :class:`Driver` (``client.py``): the register map by name, the uplink
+  block, the link counters, downlink packets, configuration, the CPT
+  primary selector; retries, timeouts and clear errors (``errors.py``).
+- Transports: :class:`SerialTransport` (pyserial, ``transport.py``),
+  :class:`FakeTransport` (the host model of the register file with fault
+  injection, ``fake.py``); the simulated design's is ``sim/driver/transport.py``.
+- ``spi.py``: the real-time SPI frame for a controller (MOSI bytes, MISO fields).
+- ``monitor.py``: what ``mlcms monitor`` shows, one snapshot at a time.
+
+No Amaranth and no gateware here: everything derives from ``contract/``
+and the protocol codec of ``host/ground/``.
+"""
+
+from .client import CLK_HZ, LINK_COUNTERS, PROTOCOL_COUNTERS, Driver, SelectorState, Uplink
+from .errors import BadReplyError, DriverError, NackError, NoReplyError, PortError, WrongDesignError
+from .fake import FakeTransport
+from .transport import BAUD, SerialTransport, Transport
+
+__all__ = ["Driver", "Uplink", "SelectorState", "CLK_HZ", "LINK_COUNTERS", "PROTOCOL_COUNTERS",
+           "DriverError", "PortError", "NoReplyError", "BadReplyError", "WrongDesignError", "NackError",
+           "Transport", "SerialTransport", "FakeTransport", "BAUD"]
