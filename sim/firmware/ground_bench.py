@@ -13,6 +13,7 @@ fields from ``contract/payload.py``. Figures are logged as ``FIGURES {json}``.
 """
 
 import json
+import logging
 
 import cocotb
 import numpy as np
@@ -69,6 +70,8 @@ class Ground:
                                   miso=dut.spi__cipo), PERIOD_PS)
         self.source = UartSource(dut.uart__rx, baud=BAUD, bits=8, stop_bits=1)
         self.sink = UartSink(dut.uart__tx, baud=BAUD, bits=8, stop_bits=1)
+        for end in (self.source, self.sink):
+            end.log.setLevel(logging.WARNING)      # not a line per byte
         self.parser = ReplyParser()
         self.link = Link(n_radio)
         self.acks = 0
@@ -102,7 +105,8 @@ class Ground:
         return reply.words, sent, got
 
     async def write(self, first, words):
-        await self.command(write_command(MAP[first].index, words))
+        _, sent, got = await self.command(write_command(MAP[first].index, words))
+        return sent, got
 
     def packets(self, n):
         """Downlink packets on ``radio__tx``: ``(first cycle of START, payload)``, each one
@@ -144,16 +148,15 @@ async def uart_commands_against_the_register_map(dut):
     amps = (-12345, 23456, 32767)
     flags = dict(enable0=1, enable1=0, enable2=1, homing=1)
     await g.write("link_config", [word("link_config", tx_free=0, source=1)])
-    t_send = g.bench.now_cycle()
-    await g.write("downlink_amplitude0", [word(f"downlink_amplitude{i}", **{f"amplitude{i}": amps[i]})
+    t_send, t_sent = await g.write("downlink_amplitude0", [word(f"downlink_amplitude{i}", **{f"amplitude{i}": amps[i]})
                                           for i in range(MOTORS)]
                   + [word("downlink_flags", **flags), word("send", go=1)])
-    t_sent = g.bench.now_cycle()
     await g.bench.at_cycle(t_sent + 2600)
     pk = g.packets(g.bench.now_cycle())
     want = pack(DOWNLINK, **{f"amplitude{i}": amps[i] for i in range(MOTORS)}, **flags)
     assert [p for _, p in pk] == [want], f"packets {[hex(p) for _, p in pk]}, want {want:#x}"
-    assert t_send < pk[0][0] < t_sent, (t_send, pk[0][0], t_sent)
+    # the packet starts when the command is in (its last byte), before the ack is out
+    assert t_send - 20 < pk[0][0] < t_sent, (t_send, pk[0][0], t_sent)
 
     # the uplink block in one burst, after the uplink packet is in
     await g.bench.at_cycle(int(t_up) + 2600)
@@ -208,6 +211,7 @@ async def uart_commands_against_the_register_map(dut):
     on = [cyc for cyc, v in rise.changes if v == 1]
     assert on and abs(on[0] - c) <= 1, (on, c)
     figures(dut, test="uart", packet_start_after_send_command_cycles=pk[0][0] - t_send,
+            ack_in_after_packet_start_cycles=t_sent - pk[0][0],
             uplink_age=age, uplink_valid_cycle=valid, read_sent_cycle=sent, counters=got_stats,
             selector_on_cycle=on[0], selector_model_cycle=c, uplink_lost_checked_at=lost_at)
 

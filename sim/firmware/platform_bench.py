@@ -14,7 +14,7 @@ waveform) and ``contract.payload`` (the fields).
 
 Each test's figures are printed on one line ``FIGURES {json}`` in the
 simulator log (``docs/benches-firmware.md`` quotes them).
-Parameters (:func:`sim.harness.params`): none needed; ``seed``.
+Parameters (:func:`sim.harness.params`): none needed; ``seed``, ``counts``.
 """
 
 import json
@@ -29,7 +29,7 @@ from host.link.packet import encode_packets
 from host.link.receiver import Receiver
 from host.link.timer import packet_timer_strobes
 from host.link.transmitter import triggered
-from host.motion.commutator import CommutatorModel
+from host.motion.commutator import CommutatorModel, MultiCommutatorModel
 from host.platform.watchdog import WatchdogModel, timeout_cycles
 from sim.firmware.common import BIT_RATE, CLK_HZ, PERIOD_PS, Link, Recorder, cycle_of_ns, drive, packet_starts
 from sim.harness import Bench, params
@@ -40,13 +40,14 @@ P = params()
 SEED = P.get("seed", 1)
 #: Encoder counts per electrical period, written from the thesis' motors
 #: (docs/motion.md): linear 30 000 counts, rotary 157080/9.
-COUNTS = (30_000, 30_000, Fraction(157_080, 9))
+#: (param ``counts``, as strings: a wrong ratio must make the setpoint check fail).
+COUNTS = tuple(Fraction(c) for c in P.get("counts", ["30000", "30000", "157080/9"]))
 #: The watchdog's default: 8 packet periods (docs/watchdog.md).
 TIMEOUT = timeout_cycles(CLK_HZ, BIT_RATE, 8)
 #: docs/motion.md: the DAC interface's loop at SCLK = f_clk / 2.
 DAC_LOOP = 3 * 52 + 2
-#: The time-shared commutator's round (docs/motion.md: 93 + 93 + 94).
-COMM_ROUND = 280
+#: The time-shared commutator's round: the interval between two updates of one motor.
+COMM_ROUND = MultiCommutatorModel(COUNTS).cycles_per_update
 #: Bus ADC: 12 bits, 2.5 V reference, 1/30 divider; over-voltage limit 61 V.
 VOLTS_PER_CODE = 2.5 / 4096 * 30
 OVER_CODE = int(np.ceil(61.0 / VOLTS_PER_CODE))       # first code at or above 61 V
