@@ -139,6 +139,7 @@ class GroundDesign(wiring.Component):
         if not self.selector:
             m.d.comb += [self.leds[0].eq(~lost), self.leds[1].eq(tx.busy)]
             return m
+        m.d.comb += regs.selector_dead_time.eq(self._selector["dead_time"])
         m.submodules.selector = sel = PrimarySelector(**self._selector)
         m.d.comb += [
             sel.position.valid.eq(regs.selector_x_written | regs.selector_y_written),

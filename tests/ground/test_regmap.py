@@ -88,8 +88,10 @@ def test_selector_registers_fit_the_selector_core():
     assert state.field("enable").width == state.field("mode").width == len(thesis_layout())
     assert state.field("busy").width == 1
     # reset: the shipped 30 ms dead time in cycles of the thesis' clock
-    assert MAP["selector_dead_time"].field("cycles").reset == round(30e-3 * 24_756_000)
-    assert MAP["selector_dead_time"].field("cycles").reset == selector_parameters()["dead_time"]
+    # the dead time is the selector's build parameter, read back (the ground
+    # design drives it); it fits the field at the shipped 30 ms
+    assert not MAP["selector_dead_time"].writable
+    assert selector_parameters()["dead_time"] == round(30e-3 * 24_756_000) < 1 << 24
 
 
 def test_uplink_timeout_resets_to_eight_packet_periods():
