@@ -34,7 +34,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["Result", "prove", "bmc", "component_ports"]
+__all__ = ["Result", "prove", "bmc", "component_ports", "probe"]
 
 PROVEN = "proven"
 COUNTEREXAMPLE = "counterexample"
@@ -75,12 +75,12 @@ class Result:
 
     def trace(self, port):
         """A port's values in the last trace of the log, step by step
-        (``None`` where undefined): for a counterexample, the run from reset
-        that violates an assertion."""
+        (``None`` where any bit is undefined): for a counterexample, the run
+        from reset that violates an assertion."""
         values = {}
-        pattern = re.compile(rf"^\s*(\d+) \\{re.escape(port)}\s+(\S+)\s", re.M)
-        for step, dec in pattern.findall(self.log):
-            values[int(step)] = None if "-" in dec else int(dec)
+        pattern = re.compile(rf"^\s*(\d+) \\{re.escape(port)}\s+\S+\s+\S+\s+([01x]+)$", re.M)
+        for step, bits in pattern.findall(self.log):
+            values[int(step)] = None if "x" in bits else int(bits, 2)
         return [values[k] for k in sorted(values)]
 
 
@@ -112,14 +112,26 @@ def component_ports(component):
     return signals
 
 
-def _run(design, ports, sat_args):
+def _run(design, ports, sat_args, probes):
     from amaranth.back import rtlil
 
-    text = rtlil.convert(design, name="top", ports=ports, emit_src=False)
-    script = ("read_rtlil top.il; prep -top top; flatten; chformal -lower; opt_clean; "
-              "async2sync; dffunmap; "
-              f"sat {sat_args} -prove-asserts -set-assumes -enable_undef -set-init-def "
-              "-set-def-inputs -show-ports")
+    probes = dict(probes or {})
+    for path, signal in probes.items():
+        if not signal.name.startswith("formal_probe_"):
+            raise ValueError(f"Probe signal must come from sim.formal.probe(), not {signal!r}")
+        if not isinstance(path, str) or not re.fullmatch(r"[A-Za-z_][\w.$]*", path):
+            raise ValueError(f"Probe path must be a flattened wire name, not {path!r}")
+    text = rtlil.convert(design, name="top", ports=list(ports) + list(probes.values()),
+                         emit_src=False)
+    # A probe is an input of the wrapper that Yosys ties to an internal wire of
+    # the core after flattening (for invariants on state that has no port).
+    wires = "".join(f"select -assert-count 1 w:{path}; connect -set {sig.name} {path}; "
+                    f"delete -port w:{sig.name}; "
+                    for path, sig in probes.items())
+    script = ("read_rtlil top.il; prep -top top; flatten; " + wires +
+              "memory_map; opt_clean; chformal -lower; opt_clean; async2sync; dffunmap; "
+              f"sat {sat_args} -prove-asserts -set-assumes "
+              "-show-ports")
     with tempfile.TemporaryDirectory() as tmp:
         # YoWASP tools run in a sandbox that sees the working directory only.
         (Path(tmp) / "top.il").write_text(text)
@@ -135,7 +147,15 @@ def _run(design, ports, sat_args):
     return log, cpu
 
 
-def prove(design, ports, *, max_steps=4):
+def probe(index, width):
+    """A wrapper signal to pass in ``probes`` (``{"dut.window": probe(0, 123)}``):
+    it reads the core's internal wire of that flattened name."""
+    from amaranth.hdl import Signal
+
+    return Signal(width, name=f"formal_probe_{index}")
+
+
+def prove(design, ports, *, max_steps=4, probes=None):
     """Prove ``design``'s assertions for all time by k-induction.
 
     Parameters
@@ -148,12 +168,16 @@ def prove(design, ports, *, max_steps=4):
         ``sync`` domain are added by Amaranth, and ``rst`` is free.
     max_steps : int
         Largest induction length (and base-case depth) tried.
+    probes : dict of {str: Signal}, optional
+        Signals made by :func:`probe`, each tied to the internal wire of the
+        core of that flattened name (``"dut.window"``). Only for internal
+        state without a port: a renamed wire fails the run loudly.
 
     Returns
     -------
     Result
     """
-    log, cpu = _run(design, ports, f"-tempinduct -tempinduct-def -maxsteps {max_steps}")
+    log, cpu = _run(design, ports, f"-tempinduct -maxsteps {max_steps}", probes)
     lengths = [int(k) for k in re.findall(r"Trying induction with length (\d+)", log)]
     steps = max(lengths, default=0)
     if "Induction step proven: SUCCESS!" in log:
@@ -165,7 +189,7 @@ def prove(design, ports, *, max_steps=4):
     return Result(status, "induction", steps, cpu, log)
 
 
-def bmc(design, ports, *, depth):
+def bmc(design, ports, *, depth, probes=None):
     """Check ``design``'s assertions for every input sequence of ``depth`` cycles
     from the initial (reset) state.
 
@@ -174,6 +198,6 @@ def bmc(design, ports, *, depth):
     Result
         ``status`` is ``"proven"`` (within the depth only) or ``"counterexample"``.
     """
-    log, cpu = _run(design, ports, f"-seq {depth}")
+    log, cpu = _run(design, ports, f"-seq {depth}", probes)
     status = PROVEN if "SUCCESS!" in log else COUNTEREXAMPLE
     return Result(status, "bmc", depth, cpu, log)
