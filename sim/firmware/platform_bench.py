@@ -240,8 +240,10 @@ async def setpoints_and_uplink_match_the_host_models(dut):
     assert want_b[2:4] == (0, 0) and all(want_a), (want_a, want_b)
     ups = plat.updates()
     s0, s_b = int(rx.packet_cycles[0]), int(rx.packet_cycles[n_a])
-    first_a = next(c for c, v, _ in ups if c > s0 and v == want_a)
-    first_b = next(c for c, v, _ in ups if c > s_b and v == want_b)
+    first_a = next((c for c, v, _ in ups if c > s0 and v == want_a), None)
+    first_b = next((c for c, v, _ in ups if c > s_b and v == want_b), None)
+    assert first_a is not None and first_b is not None, \
+        f"no DAC update equals the commutator model {want_a} / {want_b}; the last: {ups[-1][1]}"
     bound = 1 + COMM_ROUND + 2 * DAC_LOOP
     for c, v, d in ups:
         assert d == (0, 0), f"channel D written at {c}: {d}"
@@ -332,7 +334,8 @@ async def the_watchdog_on_the_top_level(dut):
     s_none, s_only2 = int(cycles[5]), int(cycles[6])
     ups = plat.updates()
     nonzero = [c for c, v, _ in ups if any(v)]
-    zero_at = next(c for c, v, _ in ups if c > s_last and not any(v))
+    zero_at = next((c for c, v, _ in ups if c > s_last and not any(v)), None)
+    assert zero_at is not None, "the DAC never went to zero after the line was cut"
     last_nonzero = max(c for c in nonzero if c < s_only2)
     # docs/watchdog.md: the watchdog's outputs are zero from s + timeout + 1; the
     # commutator zeroes u, v the cycle after its enable falls (docs/motion.md);
@@ -414,7 +417,8 @@ async def a_bus_over_voltage_shorts_the_secondary_and_stops_the_motors(dut):
     for c, v, _ in ups:
         if rx.packet_cycles[0] + 1 + COMM_ROUND + 2 * DAC_LOOP <= c <= fault_at:
             assert v == want, f"DAC update at {c}: {v}, model {want} (no fault yet)"
-    zero_at = next(c for c, v, _ in ups if c > fault_at and not any(v))
+    zero_at = next((c for c, v, _ in ups if c > fault_at and not any(v)), None)
+    assert zero_at is not None, "the DAC never went to zero after the fault"
     assert zero_at - fault_at <= 2 + 2 * DAC_LOOP, f"zero {zero_at - fault_at} cycles after the fault"
     assert all(not any(v) for c, v, _ in ups if c >= zero_at), "a motor ran with the fault latched"
     en, tripped, _ = plat.applied(rx, safe_from=fault_at)

@@ -26,6 +26,11 @@ def REQUEST_DEPRECATED(f):
     return f
 
 
+#: A test that builds designs and does not elaborate them (or whose elaboration
+#: raises on purpose): Amaranth's never-used warning is expected there.
+UNUSED = pytest.mark.filterwarnings("ignore::amaranth.hdl.UnusedElaboratable")
+
+
 def on_board(brd, name):
     """The design as ``mlcms build`` makes it for ``brd``."""
     return design(name, brd.clk_hz, brd.baud, **brd.options(name))
@@ -53,6 +58,7 @@ def test_every_board_has_a_pin_map_of_every_design():
         assert set(board(b).designs()) == set(DESIGNS), b
 
 
+@UNUSED
 @pytest.mark.parametrize("board_name,name", PAIRS)
 def test_the_pin_map_names_every_port_of_the_design(board_name, name):
     brd = board(board_name)
@@ -75,6 +81,7 @@ ELABORATES = [pytest.param(b, d, marks=pytest.mark.xfail(raises=NameError, stric
               if (b, d) == ("ulx3s", "platform") else (b, d) for b, d in PAIRS]
 
 
+@UNUSED
 @REQUEST_DEPRECATED
 @pytest.mark.parametrize("board_name,name", ELABORATES)
 def test_every_design_elaborates_on_every_board(board_name, name):
@@ -94,19 +101,21 @@ def without(brd, name, resource, subsignal=None):
     return Board(brd.name, data)
 
 
+def prepare_without(brd, name, resource, subsignal=None):
+    """Prepare ``name`` on ``brd`` with a resource or one subsignal taken out of its pin map."""
+    short = without(brd, name, resource, subsignal)
+    short.platform(name).prepare(BoardTop(on_board(short, name), short, name), name=name)
+
+
+@UNUSED
 @REQUEST_DEPRECATED
 @pytest.mark.parametrize("board_name", BOARDS)
 def test_a_missing_pin_is_an_error(board_name):
     # the ground design: the platform's does not elaborate on the ULX3S (ELABORATES)
     brd = board(board_name)
-    short = without(brd, "ground", "spi")
-    top = BoardTop(on_board(short, "ground"), short, "ground")
     with pytest.raises(ValueError, match=r"ground on .*: ports without pins \['spi'\], pins without ports \[\]"):
-        short.platform("ground").prepare(top, name="ground")
-    collect_unused()
-    short = without(brd, "ground", "spi", "cipo")
-    top = BoardTop(on_board(short, "ground"), short, "ground")
+        prepare_without(brd, "ground", "spi")
     with pytest.raises(ValueError, match=r"resource spi has subsignals \['copi', 'cs_n', 'sclk'\], "
                                          r"the design \['cipo', 'copi', 'cs_n', 'sclk'\]"):
-        short.platform("ground").prepare(top, name="ground")
+        prepare_without(brd, "ground", "spi", "cipo")
     collect_unused()
