@@ -294,6 +294,16 @@ class _TwoEnables(PrimarySelector):
         return m
 
 
+class _TwoModes(PrimarySelector):
+    """Coil 0's relay is switched to power transfer too during MAKE of another coil."""
+
+    def elaborate(self, platform):
+        m = super().elaborate(platform)
+        with m.If((self.state == State.MAKE) & (self.coil != 0)):
+            m.d.sync += self.relays.eq(self.relays | 1)
+        return m
+
+
 class _EnableWithoutMode(PrimarySelector):
     """The mode is dropped as MAKE ends: enable with the coil in actuator mode."""
 
@@ -311,6 +321,15 @@ class _FaultUnshorted(BufferController):
         m = super().elaborate(platform)
         with m.If(self.fault & ~self.clear):
             m.d.sync += self.shorted.eq(0)
+        return m
+
+
+class _FaultMissesTimeout(BufferController):
+    """``fault`` forgets the watchdog cause."""
+
+    def elaborate(self, platform):
+        m = super().elaborate(platform)
+        m.d.comb += self.fault.eq(self.fault_over | self.fault_range)
         return m
 
 
@@ -352,9 +371,11 @@ SELECTOR_MUTANTS = {
     "early_release": (_EarlyRelease, "mode_lag"),
     "reset_drops_modes": (_ResetDropsModes, "mode_lag"),
     "two_enables": (_TwoEnables, "one_enable"),
+    "two_modes": (_TwoModes, "one_mode"),
     "enable_without_mode": (_EnableWithoutMode, "enable_in_mode"),
 }
 BUFFER_MUTANTS = {
+    "fault_misses_timeout": (_FaultMissesTimeout, "fault_is_or"),
     "fault_unshorted": (_FaultUnshorted, "fault_shorts"),
     "short_min_on": (_ShortMinOn, "min_on"),
     "short_min_off": (_ShortMinOff, "min_off"),
