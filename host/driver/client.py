@@ -300,7 +300,7 @@ class Driver:
 
     # ------------------------------------------------------------ configuration
 
-    def configure(self, *, free_running=None, source=None, uplink_timeout=None, dead_time=None):
+    def configure(self, *, free_running=None, source=None, uplink_timeout=None):
         """Set what is given, keep the rest.
 
         Parameters
@@ -311,8 +311,6 @@ class Driver:
             Where the downlink payload comes from.
         uplink_timeout : int, clock cycles
             Without a valid uplink packet for this long, ``uplink_lost``.
-        dead_time : int, clock cycles
-            The CPT primary selector's dead time between two coils.
         """
         fields = {}
         if free_running is not None:
@@ -326,12 +324,10 @@ class Driver:
         if uplink_timeout is not None:
             self.write_fields("uplink_timeout", cycles=_cycles(uplink_timeout, "Uplink timeout",
                                                                self.map["uplink_timeout"]))
-        if dead_time is not None:
-            self.write_fields("selector_dead_time", cycles=_cycles(dead_time, "Dead time",
-                                                                   self.map["selector_dead_time"]))
 
     def config(self):
-        """``{"free_running", "source", "uplink_timeout", "dead_time"}`` as the design has them."""
+        """``{"free_running", "source", "uplink_timeout", "dead_time"}`` as the design has them
+        (``dead_time``: the CPT primary selector's, clock cycles)."""
         v = self.read_registers("link_config", "selector_dead_time")
         c = self.map["link_config"]
         source = c.field("source").decode(v["link_config"])

@@ -1,0 +1,1 @@
+"""cocotb benches of the host driver (``host/driver``) against the simulated ground design."""
