@@ -42,6 +42,7 @@ COMMANDS = {
     "cpt": ("mlcms.commands.cpt", "contactless power transfer study (plots and summary)"),
     "actuator": ("mlcms.commands.actuator", "planar actuator commutation study (plots)"),
     "control": ("mlcms.commands.control", "closed-loop wireless motion-control study (plots and summary)"),
+    "monitor": ("mlcms.commands.monitor", "the ground design's link live: counters, loss, uplink age, motors (--sim: simulated)"),
 }
 
 
