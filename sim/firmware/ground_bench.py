@@ -190,6 +190,8 @@ async def uart_commands_against_the_register_map(dut):
     model = PrimarySelector(thesis_layout(), DEAD_ZONE, DEAD_TIME, MODE_LEAD)
     coil = model.region(sel_x, sel_y)
     assert coil is not None
+    (dead,), _, _ = await g.read("selector_dead_time")
+    assert field("selector_dead_time", "cycles", dead) == DEAD_TIME, dead
     (state,), _, _ = await g.read("selector_state")
     assert field("selector_state", "busy", state) == 1 and field("selector_state", "enable", state) == 0
     rise = Recorder(g.bench, getattr(dut, f"cpt_primary__enable{coil}"))

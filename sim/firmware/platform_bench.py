@@ -182,6 +182,14 @@ def expected_setpoints(positions, amplitudes, enables):
     return tuple(out)
 
 
+def check_counters(dut, rx):
+    """The receiver inside the top (its ``link`` port) against the host receiver model."""
+    raw = int(dut.link.value)
+    stats = {k: (raw >> (32 * j)) & 0xFFFFFFFF for j, k in
+             enumerate(("start_seen", "ok", "corrected", "ecc", "code", "crc"))}
+    assert stats == {k: rx.stats[k] for k in stats}, f"link counters {stats}, model {rx.stats}"
+
+
 def check_uplink(plat, ups, en, tripped, start=0):
     """Every uplink packet against the models: positions, applied enables, watchdog bit."""
     checked = 0
@@ -228,11 +236,7 @@ async def setpoints_and_uplink_match_the_host_models(dut):
 
     rx = plat.downlink_model()
     assert len(rx.packet_cycles) == n_a + n_b, f"the model takes {len(rx.packet_cycles)} packets"
-    # the receiver inside the top against the host receiver model, counter for counter
-    raw = int(dut.link.value)
-    stats = {k: (raw >> (32 * j)) & 0xFFFFFFFF for j, k in
-             enumerate(("start_seen", "ok", "corrected", "ecc", "code", "crc"))}
-    assert stats == {k: rx.stats[k] for k in stats}, f"link counters {stats}, model {rx.stats}"
+    check_counters(dut, rx)
 
     pos = tuple(targets)
     want_a = expected_setpoints(pos, amps, (1, 1, 1))
@@ -330,6 +334,7 @@ async def the_watchdog_on_the_top_level(dut):
     rx = plat.downlink_model()
     cycles = rx.packet_cycles.tolist()
     assert len(cycles) == 8, f"the model takes {len(cycles)} packets, not 5 + 3: garbage accepted?"
+    check_counters(dut, rx)
     s_last = int(cycles[4])
     s_none, s_only2 = int(cycles[5]), int(cycles[6])
     ups = plat.updates()
