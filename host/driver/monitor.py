@@ -9,10 +9,17 @@ the transmitter's overruns); differences are taken modulo their width.
 - ``dropped`` = ``rx_ecc + rx_code + rx_crc`` (decodes refused; a false
   START, a window that only looks like START, counts here too);
 - ``loss`` = dropped / START seen, over the interval (``None`` if no START
-  was seen): an upper bound of the packet loss, since false STARTs count.
+  was seen): an upper bound of the packet loss, since false STARTs count;
+- the uplink ``age`` is ``None`` before the first packet (the register
+  saturates at 2**32 - 1 until then).
+
+The four bursts are not one snapshot: a packet may arrive between the
+uplink block and the counters (0.4 ms of UART traffic at 3 Mbaud).
 """
 
-from .client import LINK_COUNTERS
+
+#: ``uplink_age`` before the first uplink packet (and after 2**32 - 1 cycles).
+AGE_NONE = (1 << 32) - 1
 
 __all__ = ["Monitor", "format_snapshot"]
 
@@ -51,7 +58,8 @@ class Monitor:
         self.refreshes += 1
         motors = [{"position": up.positions[i], "enabled": up.enabled[i], "amplitude": down["amplitudes"][i],
                    "enable": down["enables"][i]} for i in range(len(up.positions))]
-        received_ever = total["received"] > 0
+        # the age saturates until the first packet: the uplink block's own word for it
+        received_ever = up.age_cycles != AGE_NONE
         return {
             "refresh": self.refreshes, "t_s": round(t, 9),
             "uplink": {"age_cycles": up.age_cycles if received_ever else None,

@@ -214,13 +214,14 @@ async def monitor_samples_the_ground_design(dut):
                     left = (cycles - 5_000) / CLK_HZ - transport.clock() + g.bench.t0 * 1e-12
                     if left > 0:
                         transport.sleep(left)
+                t = transport.clock()
                 s = mon.snapshot()
                 snaps.append(s)
                 if out:
                     out.write(json.dumps(s, sort_keys=True) + "\n")
                     out.flush()
                 if k < count - 1:
-                    transport.sleep(interval)
+                    transport.sleep(max(0.0, interval - (transport.clock() - t)))
         finally:
             if out:
                 out.close()
