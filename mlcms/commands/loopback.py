@@ -84,23 +84,7 @@ def check(args):
                               ber=args.ber, offset=args.offset, jitter=args.jitter,
                               start_tolerance=args.start_tolerance, seed=args.seed)
     if args.hdl:
-        _check_hdl_offset(args.offset, args.clk_hz)
         _check_simulator()
-
-
-def _check_hdl_offset(offset, clk_hz):
-    """The gateware bench gives the transmitter a clock of a whole, even
-    number of picoseconds (a cocotb ``Clock`` needs an even period), so not
-    every offset can be simulated; say which nearby ones can."""
-    rx_ps = round(1e12 / clk_hz)
-    tx_ps = round(rx_ps / (1 + offset))  # as sim/link/loopback_bench.py
-    if tx_ps % 2 == 0:
-        return
-    near = sorted((rx_ps / (tx_ps + d) - 1 for d in (-1, 1)), key=lambda o: abs(o - offset))
-    raise UsageError(
-        f"argument --offset: with --hdl, {offset:g} gives the transmitter a clock period of "
-        f"{tx_ps} ps, which the simulated clock cannot have (it must be even); "
-        f"use {near[0]:.6f} or {near[1]:.6f}")
 
 
 def _check_simulator():

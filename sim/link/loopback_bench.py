@@ -35,7 +35,9 @@ SEED = P.get("seed", 1)
 RESULT = P.get("result")
 
 RX_PERIOD_PS = round(1e12 / RX_CLK_HZ)
-TX_PERIOD_PS = round(RX_PERIOD_PS * RX_CLK_HZ / TX_CLK_HZ / (1 + OFFSET))
+# a cocotb clock needs an even period: the nearest even picosecond (the
+# offset is then exact to 1 ps in 40 ns, 25 ppm)
+TX_PERIOD_PS = 2 * round(RX_PERIOD_PS * RX_CLK_HZ / TX_CLK_HZ / (1 + OFFSET) / 2)
 SAMPLE_PS = 1e12 / (16 * BIT_RATE)
 DELAY_PS = round(2 * 16 * SAMPLE_PS)
 

@@ -89,14 +89,14 @@ def test_table_names_false_starts_as_such(capsys):
     assert "no packet is lost" in rows["false STARTs"]
 
 
-def test_hdl_offset_must_give_the_simulated_transmitter_an_even_clock_period(capsys):
+def test_hdl_takes_an_offset_that_gives_an_odd_transmitter_period(sim_name, capsys):
     # 40394 ps / 1.15 = 35125 ps: a cocotb Clock cannot have an odd period
-    # (this was the "cocotb assertion" of --offset 0.5: 26929 ps).
+    # (this was the "cocotb assertion" of --offset 0.5: 26929 ps); the bench
+    # rounds the period to the nearest even picosecond (25 ppm).
     code, out, err = run_cli(capsys, ["loopback", "--hdl", "--json", "--packets", "5", "--offset", "0.15"])
-    assert (code, out) == (2, "")
-    assert err == ("mlcms loopback: error: argument --offset: with --hdl, 0.15 gives the transmitter a "
-                   "clock period of 35125 ps, which the simulated clock cannot have (it must be even); "
-                   "use 0.149974 or 0.150040\n")
+    assert code == 0, err
+    r = json.loads(out)
+    assert r["packets"] == 5 and r["dropped"] == 5   # far outside the receiver's +-4 %, as the model
 
 
 def test_the_model_takes_any_offset_the_line_model_represents(capsys):
