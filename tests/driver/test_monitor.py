@@ -1,0 +1,76 @@
+"""``mlcms monitor``: bad arguments are one line on stderr and exit 2 before
+any work; on a serial port (a pty with the register file's model behind
+it) it shows the refreshes, or prints JSON lines and nothing else."""
+
+import json
+
+import pytest
+
+from mlcms.cli import main
+
+from .helpers import PtyBoard
+
+
+def run(capsys, *argv):
+    try:
+        code = main(["monitor", *argv])
+    except SystemExit as e:
+        code = e.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("argv, message", [
+    ((), "one of --port P or --sim is required"),
+    (("--port", "/dev/ttyMLCMS_nope"), "argument --port: serial port '/dev/ttyMLCMS_nope' does not exist ("),
+    (("--port", "/dev/null", "--sim"), "--port and --sim exclude each other"),
+    (("--port", "/dev/null", "--interval", "0"), "argument --interval: Refresh interval must be a positive number, not 0.0"),
+    (("--port", "/dev/null", "--interval", "nan"), "argument --interval: Refresh interval must be a positive number, not nan"),
+    (("--port", "/dev/null", "--interval", "fast"), "argument --interval: invalid float value: 'fast'"),
+    (("--port", "/dev/null", "--count", "0"), "argument --count: Refresh count must be a positive integer, not 0"),
+    (("--port", "/dev/null", "--baud", "0"), "argument --baud: Baud rate must be a positive integer, not 0"),
+    (("--port", "/dev/null", "--timeout", "-1"), "argument --timeout: Reply timeout must be a positive number, not -1.0"),
+    (("--sim", "--baud", "115200"), "argument --baud: the simulated design's UART runs at 3000000 Bd, not 115200"),
+    (("--port",), "argument --port: expected one argument"),
+])
+def test_bad_arguments_are_one_line_and_exit_2(capsys, argv, message):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith(f"mlcms monitor: error: {message}"), err
+
+
+def test_json_lines_on_stdout_only(capsys):
+    with PtyBoard() as board:
+        board.model.set_input("uplink_position0", position0=4242)
+        board.model.set_input("uplink_age", age=2475)
+        board.model.inputs.update(rx_start_seen=10, rx_ok=7, rx_corrected=2, rx_crc=1)
+        code, out, err = run(capsys, "--port", board.port, "--count", "2", "--interval", "0.01", "--json")
+    assert code == 0 and err == ""
+    lines = out.splitlines()
+    assert len(lines) == 2
+    s = [json.loads(line) for line in lines]
+    assert [x["refresh"] for x in s] == [1, 2]
+    assert s[0]["motors"][0]["position"] == 4242 and s[0]["uplink"]["age_cycles"] == 2475
+    assert s[0]["total"] == {"start_seen": 10, "received": 9, "corrected": 2, "dropped": 1, "loss": 0.1,
+                             "tx_overruns": 0}
+    assert s[1]["interval"]["start_seen"] == 0 and s[1]["interval"]["loss"] is None
+    assert s[1]["t_s"] >= 0.01
+
+
+def test_text_refreshes_on_stderr(capsys):
+    with PtyBoard() as board:
+        board.model.set_input("uplink_position1", position1=99)
+        board.model.set_input("uplink_flags", enabled1=1)
+        board.model.set_input("uplink_age", age=(1 << 32) - 1)
+        code, out, err = run(capsys, "--port", board.port, "--count", "1")
+    assert code == 0 and out == ""
+    assert "refresh 1" in err and "no uplink packet yet" in err
+    assert "motor 1: position       99  enabled" in err
+
+
+def test_a_board_that_does_not_answer_is_one_line_and_exit_1(capsys):
+    with PtyBoard(silent=True) as board:
+        code, out, err = run(capsys, "--port", board.port, "--count", "1", "--timeout", "0.01")
+    assert code == 1 and out == ""
+    assert err == (f"mlcms monitor: error: no reply from serial port {board.port!r} in 4 tries of 10 ms: is "
+                   "the board powered, programmed with the ground design and on this port?\n")
