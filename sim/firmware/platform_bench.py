@@ -166,9 +166,11 @@ class Platform:
         return out, rx
 
     def position(self, i, c):
-        """The decoder's count for a latch in cycle ``c`` (the lines 2 + 4 cycles earlier)."""
+        """The encoder's range of counts for a latch in cycle ``c`` (the lines the
+        decoder has seen: 2 synchroniser and 4 filter cycles earlier), and
+        whether it is held there."""
         x = self.x[i][max(0, c - 8):c - 4]
-        return int(np.floor(x.min())), int(np.floor(x.max()))
+        return int(np.floor(x.min())), int(np.floor(x.max())), bool(np.all(x == x[0]))
 
 
 def expected_setpoints(positions, amplitudes, enables):
@@ -197,9 +199,12 @@ def check_uplink(plat, ups, en, tripped, start=0):
         if latch < start or latch >= plat.n:
             continue
         for i in range(MOTORS):
-            lo, hi = plat.position(i, latch)
+            lo, hi, held = plat.position(i, latch)
             got = f[f"position{i}"]
-            ok = any(got == (p % (1 << 20)) for p in range(lo - 1, hi + 2))
+            # held: exactly the count; moving: the count or its neighbour (the
+            # A and B thresholds are skewed against the count boundaries)
+            allowed = [lo] if held else range(lo - 1, hi + 2)
+            ok = any(got == (p % (1 << 20)) for p in allowed)
             assert ok, f"uplink latched at {latch}: position{i} {got}, encoder at {lo}..{hi}"
             assert f[f"enabled{i}"] == (en[latch] >> i) & 1, \
                 f"uplink latched at {latch}: enabled{i} {f[f'enabled{i}']}, watchdog model {(en[latch] >> i) & 1}"
