@@ -85,6 +85,7 @@ class Platform:
         self.code = NOMINAL_CODE
         self.link = Link(n)
         self.x = np.zeros((MOTORS, n))      # true encoder positions, counts
+        self.index = np.zeros((MOTORS, n), np.uint8)
         dut.radio__rx.value = 0
         for i in range(MOTORS):
             for pin in ("a", "b", "index"):
@@ -118,6 +119,8 @@ class Platform:
         for i, (a, b) in enumerate(enc):
             cocotb.start_soon(drive(bench, getattr(dut, f"encoder{i}__a"), a))
             cocotb.start_soon(drive(bench, getattr(dut, f"encoder{i}__b"), b))
+            if self.index[i].any():
+                cocotb.start_soon(drive(bench, getattr(dut, f"encoder{i}__index"), self.index[i]))
 
     async def until(self, cycle):
         await self.bench.at_cycle(cycle)
@@ -439,3 +442,76 @@ async def a_bus_over_voltage_shorts_the_secondary_and_stops_the_motors(dut):
     figures(dut, test="bus_fault", over_code=OVER_CODE, nominal_code=NOMINAL_CODE,
             conversion_to_fault_cycles=fault_at - first_over, fault_to_zero_dac_cycles=zero_at - fault_at,
             cycles=n)
+
+
+@cocotb.test()
+async def homing_zeroes_the_counts_and_the_commutation_angle(dut):
+    """The homing bit arms index capture: an index pulse before it does
+    nothing, the first after it zeroes every count and re-zeroes each
+    commutator's wrap correction, a later one (homing still set, no new
+    rising edge) does nothing. Each motor sits still on its index (so the
+    zero is exact) and then moves 100 counts."""
+    per_pkt = 123 * CLK_HZ / BIT_RATE
+    targets = (600, -900, 1200)          # motor 1 through zero: its wrap correction is not zero
+    amps = (20000, -25000, 15000)
+    base = {**{f"amplitude{i}": amps[i] for i in range(MOTORS)}, **{f"enable{i}": 1 for i in range(MOTORS)}}
+    plain, homing = pack(DOWNLINK, **base), pack(DOWNLINK, **base, homing=1)
+    t_first = 6000.5
+    packets = 9                          # 0, 1 plain; 2.. homing
+    n = int(t_first + packets * (per_pkt + 60)) + 3000
+    plat = Platform(dut, n)
+    for i in range(MOTORS):
+        plat.move(i, targets[i], 0.25)
+    at = t_first
+    for k in range(packets):
+        at = plat.link.add(homing if k >= 2 else plain, at) + 60
+    rx_pre = Receiver(CLK_HZ, BIT_RATE, 1).run(plat.link.line)
+    s = [int(c) for c in rx_pre.packet_cycles]
+    t_unarmed = s[1] + 500                 # index before homing is asked
+    t_home = s[3] + 500                    # the first index after the arm
+    t_move = s[4] + 500                    # a downlink (and an uplink) later
+    t_again = s[6] + 500                   # homing still set: no new arm
+    for i in range(MOTORS):
+        for t in (t_unarmed, t_home, t_again):
+            plat.index[i][t:t + 20] = 1
+        x = plat.x[i]
+        x[t_move:] = x[t_move - 1] + np.clip((np.arange(n - t_move) + 1) * 0.25, 0, 100)
+    await plat.run()
+    await plat.until(n)
+
+    rx = plat.downlink_model()
+    assert [int(c) for c in rx.packet_cycles] == s
+    check_counters(dut, rx)
+    en, tripped, _ = plat.applied(rx)
+    ups_tx, _ = plat.uplink()
+    homed_at = t_home + 2 + 4 + 1            # synchroniser, filter, the zeroing edge
+    seen = [0, 0, 0]
+    for st, latch, f in ups_tx:
+        seen[0] += t_unarmed + 30 < latch < t_home
+        seen[1] += homed_at + 10 < latch < t_move
+        seen[2] += latch > t_move + 420
+        for i in range(MOTORS):
+            got = f[f"position{i}"]
+            if t_unarmed + 30 < latch < t_home:
+                assert got == targets[i] % (1 << 20), f"motor {i}: position {got} after an unarmed index"
+            elif homed_at + 10 < latch < t_move:
+                assert got == 0, f"motor {i}: position {got} after homing, not 0"
+            elif latch > t_move + 420:
+                assert got == 100, f"motor {i}: position {got} after homing and 100 counts, not 100"
+    after = [latch for _, latch, _ in ups_tx if latch > t_again + 30]
+    assert after and all(seen), f"uplink packets in each phase: {seen}, after the second index {len(after)}"
+    assert check_uplink(plat, [u for u in ups_tx if u[1] < t_home], en, tripped) >= 3
+    for _, latch, f in ups_tx:            # after homing the counts are the encoder's less its index
+        if t_home <= latch < n:
+            assert [f[f"enabled{i}"] for i in range(MOTORS)] == [(en[latch] >> i) & 1 for i in range(MOTORS)]
+            assert f["watchdog"] == int(tripped[latch])
+    # setpoints: the commutator follows the zeroed count (a fresh model at 100 counts).
+    # Whether its wrap correction was cleared shows only after more than 2**18 counts
+    # of travel: here, motor 1's jump from -900 to 0 crosses the counter's top
+    # quarter and undoes its correction with or without the rezero.
+    want = expected_setpoints((100, 100, 100), amps, (1, 1, 1))
+    ups = plat.updates()
+    late = [v for c, v, _ in ups if c > t_move + 420 + COMM_ROUND + 2 * DAC_LOOP]
+    assert late and all(v == want for v in late), f"DAC {late[-1] if late else None}, model {want}"
+    assert not plat.errors(), plat.errors()
+    figures(dut, test="homing", setpoints=want, uplink_packets_per_phase=seen, cycles=n)

@@ -14,3 +14,7 @@ def test_the_watchdog_on_the_top_level():
 
 def test_a_bus_over_voltage_shorts_the_secondary_and_stops_the_motors():
     assert run("platform", "a_bus_over_voltage_shorts_the_secondary_and_stops_the_motors")
+
+
+def test_homing_zeroes_the_counts_and_the_commutation_angle():
+    assert run("platform", "homing_zeroes_the_counts_and_the_commutation_angle")
