@@ -17,7 +17,8 @@ SCRIPT = """
 import importlib, pkgutil, sys
 package = importlib.import_module({package!r})
 for info in pkgutil.walk_packages(package.__path__, {package!r} + "."):
-    importlib.import_module(info.name)
+    if not info.name.endswith(".__main__"):   # a program: importing it runs it
+        importlib.import_module(info.name)
 bad = sorted(m for m in sys.modules if m.split(".")[0] in {forbidden!r})
 print(",".join(bad))
 """
@@ -30,7 +31,7 @@ print(",".join(bad))
 ])
 def test_package_does_not_import(package, forbidden):
     p = subprocess.run([sys.executable, "-c", SCRIPT.format(package=package, forbidden=set(forbidden))],
-                       capture_output=True, text=True, cwd=ROOT)
+                       capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert p.returncode == 0, p.stderr[-2000:]
     assert p.stdout.strip() == "", f"importing {package} imported {p.stdout.strip()}"
 
