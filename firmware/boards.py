@@ -171,3 +171,22 @@ def build(design, brd, name, out):
                        or sum(int(n) for n in re.findall(r"SB_DFF\w*\s+(\d+)", stat)), None)
     return {"bitstream": str(bitstream), **{k: {"used": u, "available": a} for k, (u, a) in cells.items()},
             "fmax_mhz": round(min(achieved), 2) if achieved else None, "clk_mhz": brd.clk_hz / 1e6}
+
+
+def pin_tables_markdown():
+    """The pin maps of every board and design as Markdown tables (docs/firmware.md
+    holds this text; a test keeps the two equal)."""
+    lines = []
+    for name in BOARDS:
+        brd = board(name)
+        lines += [f"### {brd.description}", ""]
+        for d in brd.designs():
+            opts = brd.options(d)
+            extra = f" (options: {', '.join(f'{k} = {v}' for k, v in opts.items())})" if opts else ""
+            lines += [f"**{d}**{extra}", "", "| resource | signal | dir | connector | pin |",
+                      "|---|---|---|---|---|"]
+            for res, subs in brd.pins(d).items():
+                for sub, (conn, num, pin, direction) in subs.items():
+                    lines.append(f"| `{res}` | `{sub}` | {direction} | {conn} {num} | {pin} |")
+            lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
