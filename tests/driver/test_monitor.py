@@ -74,3 +74,43 @@ def test_a_board_that_does_not_answer_is_one_line_and_exit_1(capsys):
     assert code == 1 and out == ""
     assert err == (f"mlcms monitor: error: no reply from serial port {board.port!r} in 4 tries of 10 ms: is "
                    "the board powered, programmed with the ground design and on this port?\n")
+
+
+def test_sim_shows_the_refreshes_the_bench_writes(capsys, monkeypatch):
+    """``--sim`` without the simulation: ``run_bench`` replaced by one that
+    writes the monitor's snapshots of the register file's model, as the
+    bench writes them (``sim/driver/driver_bench.py``)."""
+    from host.driver import Driver, FakeTransport
+    from host.driver.monitor import Monitor
+    from mlcms import toolchain
+
+    calls = []
+
+    def fake_run_bench(name, design, module, testcase=None, params=None, key=None, **kw):
+        calls.append((name, module, testcase, params["monitor"]["count"], params["monitor"]["interval"]))
+        m = Monitor(Driver(FakeTransport()))
+        with open(params["monitor"]["result"], "w") as f:
+            for _ in range(params["monitor"]["count"]):
+                f.write(json.dumps(m.snapshot()) + "\n")
+        return [testcase]
+
+    monkeypatch.setattr(toolchain, "run_bench", fake_run_bench)
+    code, out, err = run(capsys, "--sim", "--count", "2", "--json")
+    assert code == 0 and err == ""
+    assert [json.loads(line)["refresh"] for line in out.splitlines()] == [1, 2]
+    assert calls == [("ground", "sim.driver.driver_bench", "monitor_samples_the_ground_design", 2, 0.5e-3)]
+    code, out, err = run(capsys, "--sim", "--count", "1")
+    assert code == 0 and out == "" and "refresh 1" in err and err.startswith("mlcms monitor: simulating")
+
+
+def test_sim_reports_a_failed_run_in_one_line(capsys, monkeypatch):
+    from mlcms import toolchain
+
+    def failing(*a, **kw):
+        raise AssertionError("cocotb tests failed:\n  monitor_samples_the_ground_design: boom")
+
+    monkeypatch.setattr(toolchain, "run_bench", failing)
+    code, out, err = run(capsys, "--sim", "--count", "1", "--json")
+    assert code == 1 and out == ""
+    assert err == ("mlcms monitor: error: the simulated run failed: cocotb tests failed: "
+                   "monitor_samples_the_ground_design: boom\n")
