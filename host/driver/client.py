@@ -53,7 +53,8 @@ class Uplink:
     watchdog : bool
         The platform's watchdog holds the motors off.
     age_cycles : int, clock cycles
-        Since the newest uplink payload was received (saturates at 2**32 - 1).
+        Since the newest uplink payload was received (saturates at 2**32 - 1,
+        which it also reads before the first packet).
     age_us : float, us
         ``age_cycles`` at the driver's ``clk_hz``.
     lost : bool

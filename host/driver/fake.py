@@ -22,7 +22,7 @@ from collections import deque
 
 from contract import regmap as rm
 from contract.checks import check_choice, check_int, check_real
-from contract.payload import DOWNLINK, UPLINK, MOTORS, unpack
+from contract.payload import DOWNLINK, UPLINK, unpack
 from host.ground.regfile import RegisterFileModel
 
 from .transport import BAUD, Transport
