@@ -21,6 +21,9 @@ from amaranth.build import Attrs, Pins, Resource, Subsignal
 __all__ = ["BOARDS", "Board", "BuildFailed", "board", "build", "TOOLS"]
 
 CONSTRAINTS = Path(__file__).resolve().parent.parent / "constraints"
+#: Prefix of the resources added from a constraint file, so that they never
+#: clash with a board's own (the ULX3S has an on-board ``adc``).
+PREFIX = "mlcms_"
 BOARDS = ("icebreaker", "ulx3s")
 
 #: amaranth's tool variables, pointed at the YoWASP tools the project pins.
@@ -88,7 +91,7 @@ class Board:
         attrs = Attrs(**self.data.get("io_attrs", {}))
         out = []
         for res, subs in self.pins(design).items():
-            out.append(Resource(res, 0, *[
+            out.append(Resource(PREFIX + res, 0, *[
                 Subsignal(sub, Pins(pin, dir=direction, conn=(conn, number)))
                 for sub, (conn, number, pin, direction) in subs.items()], attrs))
         return out

@@ -7,10 +7,12 @@ held until the PLL locks and for a few cycles after.
 """
 
 from amaranth import ClockDomain, ClockSignal, Elaboratable, Instance, Module, ResetSignal, Signal
+from amaranth.lib import io
 
 
 class BoardClock(Elaboratable):
-    """Create the ``sync`` domain at the board's design clock.
+    """Drive the ``sync`` domain (defined by the design's top) at the board's
+    design clock.
 
     Parameters
     ----------
@@ -24,12 +26,13 @@ class BoardClock(Elaboratable):
 
     def elaborate(self, platform):
         m = Module()
-        m.domains.sync = ClockDomain("sync")
         # the power-on reset counter cannot be reset by the reset it makes
         m.domains.por = ClockDomain("por", reset_less=True, local=True)
         pll = self.clock.get("pll")
         if pll is None:
-            clk_in = platform.request(self.clock["resource"], 0).i
+            m.submodules.clk_buffer = buf = io.Buffer("i", platform.request(self.clock["resource"], 0,
+                                                                           dir="-"))
+            clk_in = buf.i
             m.d.comb += [ClockSignal("sync").eq(clk_in), ClockSignal("por").eq(clk_in),
                          self.locked.eq(1)]
         else:

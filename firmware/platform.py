@@ -28,9 +28,10 @@
   (``rezero``), as ``docs/motion.md`` describes.
 - Uplink (UPLINK): three 20-bit positions, the enables as applied, the
   watchdog bit. ``uplink="triggered"`` (default): a packet starts when the
-  downlink packet has ``lead`` (16) bits to go, so its START is on the air
-  while the downlink ends and its late latch samples the positions as the
-  new setpoints take effect; while the watchdog holds the motors off (no
+  downlink packet has :data:`UPLINK_LEAD` (15) bits to go, so its START is
+  on the air while the downlink ends and its late latch samples the
+  positions one bit time after the downlink packet is valid, as the new
+  setpoints take effect; while the watchdog holds the motors off (no
   downlink to time from), packets go back to back so that the ground hears
   it. ``"free"``: always back to back.
 """
@@ -45,7 +46,6 @@ from contract.checks import check_choice, check_int
 from contract.payload import DOWNLINK, MOTORS
 from hdl.cpt.cores import buffer_parameters
 from hdl.cpt.buffer import BufferController
-from hdl.link.format import START_BITS
 from hdl.link.receiver import Receiver, stats_layout
 from hdl.link.timer import PacketTimer
 from hdl.link.transmitter import MODES, Transmitter
@@ -59,7 +59,16 @@ from hdl.platform.watchdog import DEFAULT_PACKETS, Watchdog, timeout_cycles
 from .payload import UplinkLayout
 from .signatures import ADCSignature, DACSignature, EncoderSignature, RadioSignature, SwitchSignature
 
-__all__ = ["PlatformDesign", "MOTOR_COUNTS_PER_PERIOD"]
+__all__ = ["PlatformDesign", "MOTOR_COUNTS_PER_PERIOD", "UPLINK_LEAD"]
+
+#: Bits of the downlink packet still to come when the uplink starts. 15, not
+#: the 16 of START: the uplink's late latch then falls one bit time after the
+#: downlink packet is valid (the receiver presents it 4 cycles after its last
+#: bit, and decides a bit half a bit after it begins), so the enables and the
+#: watchdog bit it sends are the ones that packet made; with 16 the latch fell
+#: 1-3 cycles before the packet was valid and they lagged one packet (found
+#: by the platform bench).
+UPLINK_LEAD = 15
 
 #: Motors 0 and 1: the linear motors of the beam; motor 2: the rotary arm
 #: (thesis table 5.1; pole pairs and pitch assumed, docs/motion.md).
@@ -118,7 +127,7 @@ class PlatformDesign(wiring.Component):
         m = Module()
         m.submodules.rx = rx = Receiver(clk_hz=self.clk_hz, bit_rate=self.bit_rate)
         m.submodules.watchdog = wd = Watchdog(timeout=self.watchdog_timeout)
-        m.submodules.timer = timer = PacketTimer(lead=START_BITS)
+        m.submodules.timer = timer = PacketTimer(lead=UPLINK_LEAD)
         m.submodules.tx = tx = Transmitter(clk_hz=self.clk_hz, bit_rate=self.bit_rate,
                                            mode=self.uplink)
         m.submodules.commutator = comm = MultiCommutator(self.counts_per_period)

@@ -11,9 +11,10 @@ on the board, or a pin with no port, is an error at elaboration, never
 silently dropped.
 """
 
-from amaranth import Elaboratable, Module
-from amaranth.lib import wiring
+from amaranth import ClockDomain, Elaboratable, Module
+from amaranth.lib import io, wiring
 
+from .boards import PREFIX
 from .clocks import BoardClock
 
 __all__ = ["BoardTop", "pin_ports"]
@@ -50,6 +51,7 @@ class BoardTop(Elaboratable):
 
     def elaborate(self, platform):
         m = Module()
+        m.domains.sync = ClockDomain("sync")
         m.submodules.clock = BoardClock(self.board.clock())
         m.submodules.design = d = self.design
         ports = pin_ports(d)
@@ -63,19 +65,25 @@ class BoardTop(Elaboratable):
             if set(subs) != set(pins[res]):
                 raise ValueError(f"{self.design_name} on {self.board.name}: resource {res} has "
                                  f"subsignals {sorted(pins[res])}, the design {sorted(subs)}")
-            r = platform.request(res, 0)
+            r = platform.request(PREFIX + res, 0, dir="-")
             for sub, (flow, value) in subs.items():
-                pin = getattr(r, sub)
-                if flow == wiring.Out:
-                    m.d.comb += pin.o.eq(value)
-                else:
-                    m.d.comb += value.eq(pin.i)
+                _pin(m, f"{res}_{sub}", getattr(r, sub), flow, value)
         members = d.signature.members
         if "leds" in members:
-            leds = d.leds
-            for i in range(len(leds)):
-                m.d.comb += platform.request("led", i).o.eq(leds[i])
+            for i in range(len(d.leds)):
+                _pin(m, f"led{i}", platform.request("led", i, dir="-"), wiring.Out, d.leds[i])
         if "uart" in members:
-            u = platform.request("uart", 0)
-            m.d.comb += [u.tx.o.eq(d.uart.tx), d.uart.rx.eq(u.rx.i)]
+            u = platform.request("uart", 0, dir="-")
+            _pin(m, "uart_tx", u.tx, wiring.Out, d.uart.tx)
+            _pin(m, "uart_rx", u.rx, wiring.In, d.uart.rx)
         return m
+
+
+def _pin(m, name, port, flow, value):
+    """An I/O buffer joining ``value`` to the pin ``port`` (an output or an input)."""
+    if flow == wiring.Out:
+        m.submodules[name] = buf = io.Buffer("o", port)
+        m.d.comb += buf.o.eq(value)
+    else:
+        m.submodules[name] = buf = io.Buffer("i", port)
+        m.d.comb += value.eq(buf.i)

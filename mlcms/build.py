@@ -6,6 +6,8 @@
   board-independent design to ``build/verilog/``, and the bitstream
   through YoWASP Yosys and nextpnr (``build/boards/<board>/<design>/``),
   with its cells and achieved clock.
+- The ground register map's C header and Markdown (``build/regmap/``,
+  PeakRDL from ``contract/regmap.rdl``).
 - The link end to end on the host model.
 
 Jobs run on two processes (this machine has two cores); each prints a line
@@ -140,9 +142,14 @@ def build_all(out=None, boards=("icebreaker",), designs=None, with_cores=True):
     order = {name: i for i, (name, _) in enumerate(cores())}
     rows.sort(key=lambda r: order[r["core"]])
     built.sort(key=lambda r: (r["board"], designs.index(r["design"])))
+    from contract.regmap import write_outputs
+
+    say("register map: C header and Markdown from contract/regmap.rdl ...")
+    regmap_files = [str(p) for p in write_outputs(out / "regmap")]
     say("loopback on the host model (2000 packets, BER 1e-3, +1 % offset, 1 sample jitter) ...")
     lb = loopback.run(packets=2000, ber=1e-3, offset=0.01, jitter=1.0)
     summary = {"cores": rows, "designs": built, "loopback": lb, "verilog": str(vdir),
+               "regmap": regmap_files,
                "failures": failures, "errors": errors}
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     print_tables(rows, built, lb, THESIS_CLK_HZ)

@@ -269,6 +269,12 @@ def waves_requested():
     return os.environ.get("WAVES", "") not in ("", "0")
 
 
+#: Amaranth numbers some internal names from a process-wide counter
+#: (``\\port$3438$0``), so one design emitted after others differs in those
+#: numbers only; the compile cache is keyed by the text without them.
+_COUNTER = re.compile(r"\$\d+")
+
+
 def _digest(parts):
     h = hashlib.sha256()
     for name in sorted(parts):
@@ -325,7 +331,8 @@ def compile_design(name, sources, toplevel, sim=None, waves=None):
 
     sim = sim or simulator()
     waves = waves_requested() if waves is None else bool(waves)
-    tag = _digest({**sources, "__top__": toplevel, "__waves__": str(waves)})
+    tag = _digest({**{k: _COUNTER.sub("$", v) for k, v in sources.items()},
+                   "__top__": toplevel, "__waves__": str(waves)})
     build_dir = BUILD / "sim" / sim / f"{name}-{tag}"
     build_dir.mkdir(parents=True, exist_ok=True)
     done = build_dir / ".built"

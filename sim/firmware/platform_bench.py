@@ -25,6 +25,7 @@ import numpy as np
 from cocotb.triggers import Timer
 
 from contract.payload import DOWNLINK, MOTORS, UPLINK, pack, unpack
+from firmware.platform import UPLINK_LEAD
 from host.link.packet import encode_packets
 from host.link.receiver import Receiver
 from host.link.timer import packet_timer_strobes
@@ -222,7 +223,7 @@ async def setpoints_and_uplink_match_the_host_models(dut):
     """Motors moved to known positions and held; downlink commands from the
     host link model; the DAC setpoints are the host commutator's, the uplink
     carries the positions, the applied enables and the watchdog bit, and
-    starts 16 bit times before each downlink packet ends."""
+    starts UPLINK_LEAD (15) bit times before each downlink packet ends."""
     targets = (5000, -7000, 9000)
     speed = 0.25
     hold = int(max(abs(t) for t in targets) / speed) + 200
@@ -272,7 +273,7 @@ async def setpoints_and_uplink_match_the_host_models(dut):
     en, tripped, _ = plat.applied(rx)
     ups_tx, _ = plat.uplink()
     assert check_uplink(plat, ups_tx, en, tripped) >= n_a + n_b
-    strobes = [int(rx.bit_cycles[k]) + 1 for k in packet_timer_strobes(rx.bits, lead=16)]
+    strobes = [int(rx.bit_cycles[k]) + 1 for k in packet_timer_strobes(rx.bits, lead=UPLINK_LEAD)]
     assert len(strobes) == n_a + n_b
     ends = [e for _, e, _ in plat.link.packets]
     offsets, lag = [], []
@@ -289,9 +290,9 @@ async def setpoints_and_uplink_match_the_host_models(dut):
     per_bit = CLK_HZ / BIT_RATE
     for off in offsets:
         # the timer strobes at the middle of the 17th-last bit (the DCR decides a bit
-        # half a bit after it begins), 2 synchroniser cycles later: 16.5 bit times less 3 cycles
-        assert -17 * per_bit <= off <= -16 * per_bit, \
-            f"uplink starts {off:.1f} cycles from the downlink's end, not 16-17 bit times before"
+        # half a bit after it begins), 2 synchroniser cycles later: lead + 0.5 bit times less 3 cycles
+        assert -(UPLINK_LEAD + 1) * per_bit <= off <= -UPLINK_LEAD * per_bit, \
+            f"uplink starts {off:.1f} cycles from the downlink's end, not {UPLINK_LEAD}-{UPLINK_LEAD + 1} bit times before"
     assert not plat.errors(), plat.errors()
     figures(dut, test="setpoints", setpoints_a=want_a, setpoints_b=want_b,
             first_update_after_packet_cycles=[first_a - s0, first_b - s_b], bound_cycles=bound,

@@ -21,9 +21,7 @@ PAIRS = [(b, d) for b in BOARDS for d in board(b).designs()]
 #: its ``clock`` submodule for the sibling ``design``: both deprecated by Amaranth
 #: 0.5 (reported to the lead; ``mlcms build`` does not run with warnings as errors).
 def REQUEST_DEPRECATED(f):
-    for text in ("Using platform.request without", "Domain 'sync' is used in"):
-        f = pytest.mark.filterwarnings(f"ignore:{text}:DeprecationWarning")(f)
-    return f
+    return f   # firmware/top.py requests raw ports and defines the sync domain itself
 
 
 #: A test that builds designs and does not elaborate them (or whose elaboration
@@ -73,12 +71,9 @@ def test_the_pin_map_names_every_port_of_the_design(board_name, name):
     collect_unused()
 
 
-#: Known failure, reported to the lead: constraints/ulx3s.toml names the platform's bus
-#: ADC resource ``adc``, which amaranth-boards' ULX3S platform already has (its
-#: on-board MAX11125), so ``add_resources`` raises NameError.
-ELABORATES = [pytest.param(b, d, marks=pytest.mark.xfail(raises=NameError, strict=True,
-                                                         reason="resource adc clashes with the ULX3S's own adc"))
-              if (b, d) == ("ulx3s", "platform") else (b, d) for b, d in PAIRS]
+#: Every design on every board (the ULX3S's own ``adc`` resource once clashed
+#: with the platform's bus ADC: the constraint files' resources are prefixed now).
+ELABORATES = PAIRS
 
 
 @UNUSED
