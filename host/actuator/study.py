@@ -82,7 +82,8 @@ class Settings:
             return cls(grid=GridSpec(spacing_xy=0.002, spacing_z=0.001),
                        tables=TableSpec(spacing=0.002, layers=6),
                        gain_tables=TableSpec(spacing=0.002),
-                       map_step=0.02, sweep_step=0.04, reference_step=0.02, airgaps=(0.001, 0.002), nominal=0.001,
+                       map_step=0.02, sweep_step=0.04, reference_step=0.04,
+                       airgaps=(0.001, 0.002), nominal=0.001,
                        timing_calls=2000, batch_poses=500, long_stroke=0.16 / 3,
                        long_stroke_time=0.6)
         return cls(grid=GridSpec(), tables=TableSpec(spacing=0.0005, layers=6),
@@ -144,8 +145,8 @@ class Study:
         else:
             total = table_entries(self.geometry, spec)
             with self._bar(total, f"tables ({which}, {self.workers} processes)") as bar:
-                tab = build_tables(self.model, spec, progress=bar.update if bar is not None else None,
-                                   workers=self.workers)
+                tab = build_tables(self.model, spec, workers=self.workers,
+                                   progress=bar.update if bar is not None else None)
             tmp = tab.save(path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz"))
             os.replace(tmp, path)
         self._tables[which] = tab

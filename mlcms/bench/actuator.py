@@ -7,12 +7,12 @@ Keys (see ``docs/actuator.md`` for definitions):
   continuous-winding reference* (``host/actuator/reference.py``: a winding
   rule and a field interpolation that share nothing with the tables' model),
   against the commanded 50 N in x, y and z with zero torque, over the
-  200 x 80 mm workspace on a 20 mm grid at airgaps from 1 to 2 mm (quick: the
-  quick tables, 1 and 2 mm). This is the tables' error against physics, as
-  far as the magnet model goes.
+  200 x 80 mm workspace on a 20 mm grid at airgaps from 1 to 2 mm (quick:
+  the quick tables, a 40 mm grid, 1 and 2 mm). This is the tables' error
+  against physics, as far as the magnet model goes.
 * ``model_peak_force_error_pct``, ``model_rms_force_error_pct``,
   ``model_peak_torque_error_nm``: the same with the direct model the tables
-  were built from as the plant (10 mm grid; quick 20 mm): the tables' error
+  were built from as the plant (10 mm grid; quick 40 mm): the tables' error
   against their own model, the figure this bench reported before.
 * ``commutation_us_median``: one call of the table commutation for the 99
   coils (pose -> K -> pseudo-inverse), median over many calls of the thread's
@@ -50,10 +50,9 @@ def measure(quick):
     tab = s.tables("production")
     ref = s.accuracy(tab, st.reference_step, st.airgaps, plant=s.reference(st.airgaps),
                      desc="accuracy against the reference")
-    acc = s.accuracy(tab, st.sweep_step if not quick else st.map_step, st.airgaps,
-                     desc="accuracy against the model")
+    acc = s.accuracy(tab, st.sweep_step, st.airgaps, desc="accuracy against the model")
     step = s.step_response(tab)
-    cond = s.condition(st.sweep_step if not quick else st.map_step, st.nominal)
+    cond = s.condition(st.sweep_step, st.nominal)
     return {
         "peak_force_error_pct": round(ref["peak_force_error_pct"], 3),
         "rms_force_error_pct": round(ref["rms_force_error_pct"], 3),

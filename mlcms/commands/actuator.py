@@ -22,12 +22,12 @@ from .. import BUILD
 from ..cli import UsageError
 from ..progress import bar
 
-#: Measured on this 2-core machine, shared/busy (see docs/actuator.md).
+#: Measured on this 2-core machine, shared/busy (see the top of docs/actuator.md).
 TIMES = dict(
-    first="about 40 min",
-    cached="about 20 min",
+    first="about 67 min",
+    cached="about 45 min",
     quick_first="about 4 min",
-    quick_cached="about 2 min",
+    quick_cached="about 1.5 min",
 )
 
 DESCRIPTION = (

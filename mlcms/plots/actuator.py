@@ -196,6 +196,8 @@ def long_stroke(ls, distance, move_time):
     ax[1].set_ylabel("tracking error [um]")
     ax[2].plot(t, ls["currents"], color="C3", label="largest |ampere-turns| of any coil")
     ax[2].set_ylabel("peak coil ampere-turns")
+    lo, hi = float(ls["currents"].min()), float(ls["currents"].max())
+    ax[2].set_ylim(lo - 0.05 * (hi - lo), hi + 0.3 * (hi - lo))  # room for the legend
     for a in ax:
         a.set_xlabel("t [s]")
     ax[0].legend(fontsize=7, loc="upper left")

@@ -15,6 +15,7 @@ from host.actuator import (CoilArray, CoilElectrical, FieldGrid, Filaments, Geom
                            build_tables)
 from host.actuator.reference import ReferenceField
 from host.actuator.study import Study, untilted_K
+from mlcms.bench import AREAS
 from mlcms.cli import main
 
 V, T = ValueError, TypeError
@@ -146,7 +147,7 @@ def _cli(capsys, *argv):
      "mlcms bench: error: argument --quick: ignored explicit argument 'yes'"),
     (["bench", "actuator", "--out", "x"], "mlcms: error: unrecognized arguments: --out x"),
     (["bench", "actuators"], "mlcms bench: error: argument area: invalid choice: 'actuators' "
-                             "(choose from 'link', 'motion', 'cpt', 'actuator', 'all')"),
+                             f"(choose from {', '.join(repr(a) for a in (*AREAS, 'all'))})"),
 ])
 def test_bad_command_lines_give_one_line_on_stderr_and_exit_2(capsys, argv, message):
     code, out, err = _cli(capsys, *argv)
