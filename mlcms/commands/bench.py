@@ -6,7 +6,9 @@ from .. import bench
 def add_arguments(p):
     p.add_argument("area", choices=(*bench.AREAS, "all"), help="what to measure")
     p.add_argument("--quick", action="store_true",
-                   help="smaller runs, same keys, within a minute per area")
+                   help="smaller runs, same keys. Measured on this shared 2-core machine while busy: "
+                        "cpt 11 s, control 36 s, actuator 26 s with its cache, link 84 s (load 7.5), "
+                        "motion 170 s with its Verilog compiled (docs/<area>.md)")
 
 
 def run(args):
