@@ -25,5 +25,5 @@ def design(name, clk_hz, baud=3_000_000, **options):
     if name == "selftest":
         from .selftest import SelfTest
 
-        return SelfTest(clk_hz=clk_hz, **options)
+        return SelfTest(clk_hz=clk_hz, baud=baud, **options)
     raise ValueError(f"Design must be one of {', '.join(map(repr, DESIGNS))}, not {name!r}")

@@ -10,15 +10,22 @@ which cost no packet: ``docs/link.md``).
 
 LEDs (the board's first two): LED 0 toggles every 1024 good packets (about
 5 Hz at 1.28 Mbit/s: the link works); LED 1 lights for about 0.3 s after any
-dropped or mismatched packet (the cable or the board is bad). The counters
-are also ports (``stats``) for a register map over the UART.
+dropped or mismatched packet (the cable or the board is bad).
+
+Over the board's USB serial port the design answers the ground design's
+register map (``docs/regmap.md``, ``host/driver``): its link counters
+(``rx_ok``, ``rx_corrected``, ``rx_ecc``, ``rx_code``, ``rx_crc``,
+``rx_start_seen``) are the self-test receiver's, so
+``Driver(port).counters()`` reads them; the rest of the map reads zero.
+``stats`` has every counter, ``lost`` and ``mismatch`` included, as ports.
 """
 
 from amaranth import Cat, Module, Mux, Signal
 from amaranth.lib import data, wiring
-from amaranth.lib.wiring import Out
+from amaranth.lib.wiring import In, Out
 
-from hdl.link.receiver import Receiver, stats_layout
+from hdl.ground.regfile import RegisterFile
+from hdl.link.receiver import COUNTERS, Receiver, stats_layout
 from hdl.link.transmitter import Transmitter
 
 from .signatures import RadioSignature
@@ -38,23 +45,28 @@ class SelfTest(wiring.Component):
     ----------
     clk_hz : int, Hz
     bit_rate : int, bit/s
+    baud : int, Bd
+        The register map's UART rate.
 
     Attributes
     ----------
     radio : Out(RadioSignature)
+    uart : Out(Signature(tx: Out(1), rx: In(1)))
     leds : Out(2)
     stats : Out(selftest_stats_layout())
         The receiver's counters, payloads that were not sent, packets lost
         (gaps in the sequence), packets sent.
     """
 
-    def __init__(self, *, clk_hz, bit_rate=1_280_000):
+    def __init__(self, *, clk_hz, bit_rate=1_280_000, baud=3_000_000):
         self.clk_hz = clk_hz
         self.bit_rate = bit_rate
+        self.baud = baud
         self._tx = Transmitter(clk_hz=clk_hz, bit_rate=bit_rate, mode="free")
         self._rx = Receiver(clk_hz=clk_hz, bit_rate=bit_rate)
         super().__init__({
             "radio": Out(RadioSignature),
+            "uart": Out(wiring.Signature({"tx": Out(1), "rx": In(1)})),
             "leds": Out(2),
             "stats": Out(selftest_stats_layout()),
         })
@@ -63,6 +75,9 @@ class SelfTest(wiring.Component):
         m = Module()
         m.submodules.tx = tx = self._tx
         m.submodules.rx = rx = self._rx
+        m.submodules.regs = regs = RegisterFile(clk_hz=self.clk_hz, baud=self.baud)
+        m.d.comb += [regs.rx.eq(self.uart.rx), self.uart.tx.eq(regs.tx)]
+        m.d.comb += [getattr(regs, f"rx_{name}").eq(getattr(rx.stats, name)) for name in COUNTERS]
         seq = Signal(32)
         m.d.comb += [
             tx.data.payload.eq(Cat(seq, ~seq)),

@@ -13,7 +13,7 @@ uplink starts), ``host.link.transmitter`` (the uplink packets' exact
 waveform) and ``contract.payload`` (the fields).
 
 Each test's figures are printed on one line ``FIGURES {json}`` in the
-simulator log (``docs/benches-firmware.md`` quotes them).
+simulator log (``docs/firmware.md`` quotes them).
 Parameters (:func:`sim.harness.params`): none needed; ``seed``, ``counts``.
 """
 

@@ -1,4 +1,4 @@
-"""Proofs of the link cores' safety properties (:mod:`sim.formal`); ``docs/proofs-link.md``.
+"""Proofs of the link cores' safety properties (:mod:`sim.formal`); ``docs/link.md (its proofs section)``.
 
 Receiver (:class:`ReceiverProof`): k-induction, for all time, at any
 ``clk_hz``/``bit_rate``/``start_tolerance``. The wrapper decodes every START
@@ -22,10 +22,10 @@ the IEEE groups) and a bitwise CRC-16/USB written here. Properties:
 
 Transmitter (:class:`TransmitterProof`): the line never holds one level for
 more than ``max_run`` bit times (the bound derived from the format in
-``docs/proofs-link.md``). Checked bounded, from reset, for every payload
+``docs/link.md (its proofs section)``). Checked bounded, from reset, for every payload
 sequence and every trigger timing over a full packet and the boundary into
 the next, at one bit per clock cycle; why that covers all time, and why
-induction is not used there, is in ``docs/proofs-link.md``.
+induction is not used there, is in ``docs/link.md (its proofs section)``.
 """
 
 import contextlib

@@ -3,7 +3,7 @@ controller and selector models, tested in test_cpt_models.py): the exception
 type and the exact message of contract/checks.py's policy.
 
 Each case is the call as written, evaluated here, so that the table in
-docs/testing-cpt-inputs.md can quote it; every one fails before any work.
+docs/testing.md can quote it; every one fails before any work.
 """
 
 import pytest

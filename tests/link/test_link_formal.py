@@ -1,5 +1,5 @@
 """Proofs of the link cores' safety properties and the mutants they reject
-(``sim/link/formal.py``; what is proven, how and why: ``docs/proofs-link.md``)."""
+(``sim/link/formal.py``; what is proven, how and why: ``docs/link.md (its proofs section)``)."""
 
 import itertools
 import os
@@ -81,7 +81,7 @@ def test_the_longest_run_the_format_allows_is_11_bit_times():
 
 
 # One bit per clock cycle: the line's bit sequence does not depend on the
-# rate (docs/proofs-link.md), and a packet then fits a short bounded run.
+# rate (docs/link.md (its proofs section)), and a packet then fits a short bounded run.
 BIT_CLOCK = dict(clk_hz=1_280_000, bit_rate=1_280_000)
 # Reset, a whole packet (123 bits), the boundary into the next START.
 DEPTH = 1 + fmt.PACKET_BITS + 4
@@ -98,7 +98,7 @@ def test_transmitter_start_and_first_groups_never_hold_a_level_longer_than_the_f
 
 @pytest.mark.skipif(not os.environ.get("MLCMS_SLOW_PROOFS"),
                     reason="a whole packet is a 128-cycle bounded run, minutes of CPU: "
-                           "set MLCMS_SLOW_PROOFS=1 (docs/proofs-link.md)")
+                           "set MLCMS_SLOW_PROOFS=1 (docs/link.md (its proofs section))")
 def test_transmitter_line_never_holds_a_level_longer_than_the_format_allows():
     core = Transmitter(mode="free", **BIT_CLOCK)
     proof = TransmitterProof(core, longest_run_bound()[0])

@@ -2,7 +2,7 @@
 
 The policy of ``contract/checks.py``: ``TypeError`` for the wrong type,
 ``ValueError`` out of range, messages ``"<What> must be <rule>, not <value!r>"``,
-pinned here exactly. ``docs/testing-link-inputs.md`` lists the same cases.
+pinned here exactly. ``docs/testing.md`` lists the same cases.
 """
 
 import re
@@ -150,6 +150,6 @@ def test_bad_input_is_refused_with_the_documented_message(call, error, message):
 def test_each_case_is_in_the_inputs_table():
     from pathlib import Path
 
-    table = (Path(__file__).resolve().parents[2] / "docs" / "testing-link-inputs.md").read_text()
+    table = (Path(__file__).resolve().parents[2] / "docs" / "testing.md").read_text()
     missing = [name for name, *_ in CASES if f"`{name}`" not in table]
     assert not missing
