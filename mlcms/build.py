@@ -173,7 +173,7 @@ def print_tables(rows, built, lb, clk_hz):
                   f"{r['ram']:>6}{r['dsp']:>5}{r['fmax_mhz']:>10.1f}{slow}")
     if built:
         print()
-        print(f"{'design':<12}{'board':<12}{'LC (LUT)':>16}{'FF':>8}{'BRAM':>10}{'DSP':>9}"
+        print(f"{'design':<12}{'board':<12}{'LC (LUT)':>13}{'FF':>14}{'BRAM':>9}{'DSP':>9}"
               f"{'Fmax MHz':>10}{'clock':>8}   bitstream")
         for r in built:
             def used(key):
@@ -181,7 +181,7 @@ def print_tables(rows, built, lb, clk_hz):
                 return f"{v.get('used', '-')}/{v.get('available', '-')}" if v.get("available") else \
                     str(v.get("used", "-"))
             ok = "" if r["fmax_mhz"] and r["fmax_mhz"] >= r["clk_mhz"] else "  MISSES ITS CLOCK"
-            print(f"{r['design']:<12}{r['board']:<12}{used('lc'):>16}{used('ff'):>8}{used('bram'):>10}"
+            print(f"{r['design']:<12}{r['board']:<12}{used('lc'):>13}{used('ff'):>14}{used('bram'):>9}"
                   f"{used('dsp'):>9}{r['fmax_mhz'] or 0:>10.1f}{r['clk_mhz']:>8.3f}   {r['bitstream']}{ok}")
     print(f"loopback: {lb['packets']} packets at {lb['bit_rate'] / 1e6:.3f} Mbit/s, "
           f"{lb['ok'] + lb['corrected']} received ({lb['corrected']} corrected), {lb['dropped']} dropped, "
