@@ -26,6 +26,21 @@ class _Parser(argparse.ArgumentParser):
         fail(self.prog, message)
 
 
+def check_out_folder(path, option="--out"):
+    """Make the output folder ``path`` now, or raise :class:`UsageError`
+    (it is a file, or it cannot be made), before any work."""
+    from pathlib import Path
+
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"argument {option}: {path} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"argument {option}: cannot make {path} ({e.strerror})") from None
+    return out
+
+
 def fail(prog, message):
     """Print ``prog: error: message`` as one line on stderr and exit 2."""
     text = " ".join(str(message).split())

@@ -1,6 +1,6 @@
 """``mlcms build``: every core and board design, bitstreams and the summary."""
 
-from ..cli import UsageError
+from ..cli import check_out_folder
 
 
 def add_arguments(p):
@@ -17,16 +17,8 @@ def add_arguments(p):
 
 
 def check(args):
-    from pathlib import Path
-
     if args.out is not None:
-        out = Path(args.out)
-        if out.exists() and not out.is_dir():
-            raise UsageError(f"argument --out: {args.out} is a file, not a folder")
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as e:
-            raise UsageError(f"argument --out: cannot make {args.out} ({e.strerror})") from None
+        check_out_folder(args.out)
 
 
 def run(args):

@@ -7,7 +7,7 @@ for the thesis' 24.756 MHz clock unless ``--clk-hz`` says otherwise.
 
 import sys
 
-from ..cli import UsageError
+from ..cli import check_out_folder
 
 
 def add_arguments(p):
@@ -17,18 +17,10 @@ def add_arguments(p):
 
 
 def check(args):
-    from pathlib import Path
-
     from contract.checks import check_int
 
     check_int(args.clk_hz, "argument --clk-hz: clock frequency", minimum=20_480_000)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"argument --out: {args.out} is a file, not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UsageError(f"argument --out: cannot make {args.out} ({e.strerror})") from None
+    check_out_folder(args.out)
 
 
 def run(args):
