@@ -100,4 +100,8 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # as `python -m mlcms.cli`: run the module the commands import, so that
+    # their UsageError is the one caught here
+    from mlcms.cli import main as _main
+
+    sys.exit(_main())

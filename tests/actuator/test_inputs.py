@@ -3,7 +3,7 @@
 Constructors follow ``contract/checks.py`` (TypeError for a wrong type,
 ValueError out of range, ``"<What> must be <rule>, not <value!r>"``); the
 commands print one line on stderr and exit 2 before any work, and write
-nothing. ``docs/testing-actuator-inputs.md`` is the table of these cases.
+nothing. ``docs/testing.md`` has the table of these cases.
 """
 
 import math
