@@ -127,26 +127,44 @@ def _tool_env():
     return env
 
 
-def build(design, brd, name, out):
+#: Placement seeds tried, in order, while a design misses its clock.
+SEEDS = (1, 2, 3)
+
+
+def build(design, brd, name, out, seeds=SEEDS):
     """Build ``design`` (an elaboratable for ``brd``) into ``out``.
 
+    nextpnr fails a design that misses its clock; the build then places it
+    again with the next of ``seeds`` (placement is a random search: a design
+    with little slack can meet its clock with one seed and miss it with
+    another), and fails with the last seed's log if none meets it.
+
     Returns a dict: ``bitstream`` (path), ``lc``/``lut``, ``ff``, ``bram``,
-    ``dsp`` (used cells and the device's totals) and ``fmax_mhz`` (nextpnr's
-    achieved clock for the sync domain), from nextpnr's ``--report``.
+    ``dsp`` (used cells and the device's totals), ``fmax_mhz`` (nextpnr's
+    achieved clock for the sync domain), from nextpnr's ``--report``, and
+    the ``seed`` that met it.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     plat = brd.platform(design.design_name)
-    plan = plat.build(design, name=name, build_dir=str(out), do_build=False,
-                      nextpnr_opts=f"--report {name}.report.json --seed 1")
-    plan.extract(str(out))
-    log = out / f"{name}.build.log"
-    with open(log, "w") as f:
-        p = subprocess.run(["sh", f"build_{name}.sh"], cwd=out, stdout=f, stderr=subprocess.STDOUT,
-                           env={**os.environ, **_tool_env()})
-    if p.returncode != 0:
-        tail = log.read_text()[-3000:]
-        raise BuildFailed(f"{name} on {brd.name}: the toolchain failed (log: {log}):\n{tail}")
+    plan = None
+    for seed in seeds:
+        if plan is None:
+            plan = plat.build(design, name=name, build_dir=str(out), do_build=False,
+                              nextpnr_opts=f"--report {name}.report.json --seed {seed}")
+        plan.extract(str(out))
+        script = out / f"build_{name}.sh"
+        script.write_text(re.sub(r"--seed \d+", f"--seed {seed}", script.read_text()))
+        log = out / f"{name}.build.log"
+        with open(log, "w") as f:
+            p = subprocess.run(["sh", script.name], cwd=out, stdout=f, stderr=subprocess.STDOUT,
+                               env={**os.environ, **_tool_env()})
+        if p.returncode == 0:
+            break
+        text = log.read_text() + ((out / f"{name}.tim").read_text() if (out / f"{name}.tim").exists() else "")
+        if "Max frequency" not in text or "FAIL" not in text or seed == seeds[-1]:
+            raise BuildFailed(f"{name} on {brd.name}: the toolchain failed with seed {seed} (log: {log}):\n"
+                              f"{text[-3000:]}")
     report = json.loads((out / f"{name}.report.json").read_text())
     util = report.get("utilization", {})
 
@@ -173,7 +191,8 @@ def build(design, brd, name, out):
         cells["ff"] = (sum(int(n) for n in re.findall(r"^\s+(\d+)\s+.*SB_DFF\w*\s*$", stat, re.M))
                        or sum(int(n) for n in re.findall(r"SB_DFF\w*\s+(\d+)", stat)), None)
     return {"bitstream": str(bitstream), **{k: {"used": u, "available": a} for k, (u, a) in cells.items()},
-            "fmax_mhz": round(min(achieved), 2) if achieved else None, "clk_mhz": brd.clk_hz / 1e6}
+            "fmax_mhz": round(min(achieved), 2) if achieved else None, "clk_mhz": brd.clk_hz / 1e6,
+            "seed": seed}
 
 
 def pin_tables_markdown():
