@@ -157,9 +157,15 @@ async def every_command_kind_is_acknowledged_and_writes_take_effect_together(dut
     assert cycles == {h.pulses[0]}, (cycles, h.pulses)
     assert await h.read("downlink_amplitude0", 5) == words[:4] + [0]   # send reads 0
     # configuration and the selector position, read back
+    # a burst over the read-only selector_dead_time is refused whole
     reply = await h.write("link_config", [0b11, 12345, 0xABCDE, (-5) & 0xFFFFF, 777])
+    assert reply.status == rm.STATUS["READ_ONLY"], reply
+    reply = await h.write("link_config", [0b11, 12345])
     assert reply.ok, reply
-    assert await h.read("link_config", 5) == [0b11, 12345, 0xABCDE, 0xFFFFB, 777]
+    reply = await h.write("selector_x", [(-5) & 0xFFFFF, 777])
+    assert reply.ok, reply
+    assert await h.read("link_config", 2) == [0b11, 12345]
+    assert await h.read("selector_x", 2) == [0xFFFFB, 777]
     assert h.model.output("selector_x") == {"x": -5} and h.model.output("selector_y") == {"y": 777}
     assert len(h.pulses) == 1, "send pulsed again without a write of 1"
     assert len(h.written) == 1 and h.written[0] in {c for c, name in h.changes if name == "selector_x"}

@@ -93,9 +93,8 @@ def test_hdl_takes_an_offset_that_gives_an_odd_transmitter_period(sim_name, caps
     # 40394 ps / 1.15 = 35125 ps: a cocotb Clock cannot have an odd period
     # (this was the "cocotb assertion" of --offset 0.5: 26929 ps); the bench
     # rounds the period to the nearest even picosecond (25 ppm).
-    code, out, err = run_cli(capsys, ["loopback", "--hdl", "--json", "--packets", "5", "--offset", "0.15"])
-    assert code == 0, err
-    r = json.loads(out)
+    assert cli.main(["loopback", "--hdl", "--json", "--packets", "5", "--offset", "0.15"]) == 0
+    r = json.loads(capsys.readouterr().out)
     assert r["packets"] == 5 and r["dropped"] == 5   # far outside the receiver's +-4 %, as the model
 
 
