@@ -15,7 +15,9 @@ from .helpers import run_rx, run_tx
 EXACT_CLK_HZ = 16 * 1_280_000  # an exact 16x sample tick at 1.28 Mbit/s
 
 
-@pytest.mark.parametrize("bit_rate", THESIS_BIT_RATES)
+# the slowest, the default and the fastest thesis rate: each is a design of
+# its own to compile, and 1.024 Mbit/s exercises the same fractional strobe
+@pytest.mark.parametrize("bit_rate", [THESIS_BIT_RATES[0], 1_280_000, THESIS_BIT_RATES[-1]])
 def test_transmitter_free_running_matches_model_at_thesis_rates(sim_name, bit_rate):
     run_tx("test_free_running_line_matches_model", clk_hz=THESIS_CLK_HZ, bit_rate=bit_rate,
            mode="free", packets=8)
@@ -51,12 +53,15 @@ def test_receiver_zero_bit_errors_with_offset_and_jitter(sim_name, offset, jitte
            long_runs=[f"{p:x}" for p in payloads])
 
 
+# The shipped receiver (thesis clock, fractional 16x tick, START tolerance 1)
+# is one build for both of these.
 def test_receiver_fractional_tick_thesis_clock(sim_name):
-    run_rx("test_clean_packets_are_received_bit_for_bit", clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000)
+    run_rx("test_clean_packets_are_received_bit_for_bit", clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000,
+           start_tolerance=1)
 
 
 def test_receiver_with_start_tolerance_matches_model(sim_name):
-    run_rx("test_single_bit_error_at_every_position", clk_hz=EXACT_CLK_HZ, bit_rate=1_280_000,
+    run_rx("test_single_bit_error_at_every_position", clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000,
            start_tolerance=1)
 
 
