@@ -15,9 +15,11 @@ from .helpers import run_rx, run_tx
 EXACT_CLK_HZ = 16 * 1_280_000  # an exact 16x sample tick at 1.28 Mbit/s
 
 
-# the slowest, the default and the fastest thesis rate: each is a design of
-# its own to compile, and 1.024 Mbit/s exercises the same fractional strobe
-@pytest.mark.parametrize("bit_rate", [THESIS_BIT_RATES[0], 1_280_000, THESIS_BIT_RATES[-1]])
+# the slowest and the fastest thesis rate: each is a design of its own to
+# compile; the default 1.28 Mbit/s is held to the model in triggered mode
+# below and in the loopback (test_loopback.py), and the rates between
+# exercise the same fractional strobe
+@pytest.mark.parametrize("bit_rate", [THESIS_BIT_RATES[0], THESIS_BIT_RATES[-1]])
 def test_transmitter_free_running_matches_model_at_thesis_rates(sim_name, bit_rate):
     run_tx("test_free_running_line_matches_model", clk_hz=THESIS_CLK_HZ, bit_rate=bit_rate,
            mode="free", packets=8)
