@@ -49,11 +49,12 @@ def test_loopback_cli_json_has_the_documented_keys(capsys):
     assert r["packets"] == 50
 
 
-# The slowest thesis rate and the default (built for the tests below too):
-# each rate is a design of its own to compile. The transmitter is held to its
-# model at all four rates in test_gateware.py, and `mlcms bench link` gives
-# the model's latency at all four.
-@pytest.mark.parametrize("bit_rate", [THESIS_BIT_RATES[0], 1_280_000])
+# At the default rate (built for the tests below too): each rate is a design
+# of its own to compile. The transmitter is held to its model at the
+# slowest and fastest rates in test_gateware.py, the receiver's latency is
+# rate-independent in bit times (the bound below), and `mlcms bench link`
+# gives the model's latency at all four rates.
+@pytest.mark.parametrize("bit_rate", [1_280_000])
 def test_gateware_loopback_latency_per_bit_rate(sim_name, bit_rate, tmp_path):
     out = tmp_path / "r.json"
     run_loopback(bit_rate=bit_rate, packets=12, result=str(out))
