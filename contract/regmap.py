@@ -63,6 +63,22 @@ STATUS = {
 }
 STATUS_NAMES = {v: k for k, v in STATUS.items()}
 
+#: The register file's own counters (RDL ``rf_counter``): register name ->
+#: the event it counts (a status name, or the UART's and the hunt's). The
+#: gateware register file and its host model both count by this table.
+COUNTERS = {
+    "uart_framing": "framing",
+    "proto_garbage": "garbage",
+    "proto_ok": "OK",
+    "proto_crc": "BAD_CRC",
+    "proto_short": "SHORT",
+    "proto_command": "BAD_COMMAND",
+    "proto_length": "BAD_LENGTH",
+    "proto_address": "BAD_ADDRESS",
+    "proto_readonly": "READ_ONLY",
+    "proto_overrun": "overrun",
+}
+
 
 def command_bytes(op, count):
     """Bytes in a command frame with operation byte ``op`` and ``count``

@@ -18,20 +18,8 @@ from .uart import UARTReceiver, UARTTransmitter, check_uart_parameters
 
 __all__ = ["RegisterFile", "COUNTERS", "port_shape", "downlink_payload", "check_timeout"]
 
-#: The register file's own counters (RDL ``rf_counter``): register name ->
-#: the event it counts (a status name, or the UART's and the hunt's).
-COUNTERS = {
-    "uart_framing": "framing",
-    "proto_garbage": "garbage",
-    "proto_ok": "OK",
-    "proto_crc": "BAD_CRC",
-    "proto_short": "SHORT",
-    "proto_command": "BAD_COMMAND",
-    "proto_length": "BAD_LENGTH",
-    "proto_address": "BAD_ADDRESS",
-    "proto_readonly": "READ_ONLY",
-    "proto_overrun": "overrun",
-}
+#: The register file's own counters: :data:`contract.regmap.COUNTERS`.
+COUNTERS = rm.COUNTERS
 
 
 def _field_shape(f):

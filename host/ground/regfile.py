@@ -13,19 +13,8 @@ from .protocol import crc16, encode_reply
 
 __all__ = ["COUNTERS", "RegisterFileModel"]
 
-#: The register file's own counters: register name -> event (as in the gateware).
-COUNTERS = {
-    "uart_framing": "framing",
-    "proto_garbage": "garbage",
-    "proto_ok": "OK",
-    "proto_crc": "BAD_CRC",
-    "proto_short": "SHORT",
-    "proto_command": "BAD_COMMAND",
-    "proto_length": "BAD_LENGTH",
-    "proto_address": "BAD_ADDRESS",
-    "proto_readonly": "READ_ONLY",
-    "proto_overrun": "overrun",
-}
+#: The register file's own counters: :data:`contract.regmap.COUNTERS`.
+COUNTERS = rm.COUNTERS
 
 
 class RegisterFileModel:
