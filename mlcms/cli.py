@@ -26,19 +26,39 @@ class _Parser(argparse.ArgumentParser):
         fail(self.prog, message)
 
 
-def check_out_folder(path, option="--out"):
-    """Make the output folder ``path`` now, or raise :class:`UsageError`
-    (it is a file, or it cannot be made), before any work."""
+def check_folder(path, what="--out"):
+    """Raise :class:`UsageError` unless ``path`` is, or can be made as, a
+    writable folder; makes nothing (a command checks before any work)."""
+    import os
+    import tempfile
     from pathlib import Path
 
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"argument {option}: {path} is a file, not a folder")
+    if not str(path):
+        raise UsageError(f"{what} must be a folder path, not ''")
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise UsageError(f"{what} {str(path)!r} is a file, not a folder")
+    probe = p
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if not probe.is_dir():
+        raise UsageError(f"{what} {str(path)!r} cannot be made: {str(probe)!r} is a file")
+    # Try it (os.access says yes to root even on a read-only file system).
     try:
-        out.mkdir(parents=True, exist_ok=True)
+        os.rmdir(tempfile.mkdtemp(prefix=".probe-", dir=probe))
     except OSError as e:
-        raise UsageError(f"argument {option}: cannot make {path} ({e.strerror})") from None
-    return out
+        raise UsageError(f"{what} {str(path)!r} cannot be made: no folder can be created in "
+                         f"{str(probe)!r} ({e.strerror})") from None
+    return p
+
+
+def make_folder(path, what="--out"):
+    """:func:`check_folder`, then make it; returns the ``Path``."""
+    p = check_folder(path, what)
+    p.mkdir(parents=True, exist_ok=True)
+    return p
 
 
 def fail(prog, message):

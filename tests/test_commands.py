@@ -37,7 +37,7 @@ def test_out_that_is_a_file_is_refused_before_any_work(capsys, tmp_path, command
     f.write_text("keep me")
     code, out, err = run(capsys, [command, "--out", str(f)])
     assert (code, out) == (2, "")
-    assert err == f"mlcms {command}: error: argument --out: {f} is a file, not a folder\n"
+    assert err == f"mlcms {command}: error: --out {str(f)!r} is a file, not a folder\n"
     assert f.read_text() == "keep me"
 
 

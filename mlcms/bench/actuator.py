@@ -36,7 +36,7 @@ from ..progress import bar
 
 
 def measure(quick):
-    from ..commands.actuator import check_folder
+    from ..cli import check_folder
 
     check_folder(BUILD / "actuator" / "cache", "the cache folder")
     print(f"bench actuator{' (quick)' if quick else ''}: field grid, tables and reference "

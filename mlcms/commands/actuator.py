@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from .. import BUILD
-from ..cli import UsageError
+from ..cli import check_folder
 from ..progress import bar
 
 #: Measured on this 2-core machine, shared/busy (see the top of docs/actuator.md).
@@ -45,28 +45,6 @@ def add_arguments(p):
                         f"{TIMES['quick_first']} without)")
     p.add_argument("--out", default=str(BUILD / "actuator"),
                    help="output folder (default build/actuator); created if missing")
-
-
-def check_folder(path, what="--out"):
-    """Raise UsageError unless ``path`` is, or can be made as, a writable folder."""
-    if not str(path):
-        raise UsageError(f"{what} must be a folder path, not ''")
-    p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise UsageError(f"{what} {str(path)!r} is a file, not a folder")
-    probe = p
-    while not probe.exists():
-        if probe.parent == probe:
-            break
-        probe = probe.parent
-    if not probe.is_dir():
-        raise UsageError(f"{what} {str(path)!r} cannot be made: {str(probe)!r} is a file")
-    # Try it (os.access says yes to root even on a read-only file system).
-    try:
-        os.rmdir(tempfile.mkdtemp(prefix=".probe-", dir=probe))
-    except OSError as e:
-        raise UsageError(f"{what} {str(path)!r} cannot be made: no folder can be created in "
-                         f"{str(probe)!r} ({e.strerror})") from None
 
 
 def check(args):

@@ -1,6 +1,6 @@
 """``mlcms build``: every core and board design, bitstreams and the summary."""
 
-from ..cli import check_out_folder
+from ..cli import make_folder
 
 
 def add_arguments(p):
@@ -18,7 +18,7 @@ def add_arguments(p):
 
 def check(args):
     if args.out is not None:
-        check_out_folder(args.out)
+        make_folder(args.out)
 
 
 def run(args):

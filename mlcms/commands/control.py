@@ -19,7 +19,7 @@ from pathlib import Path
 from contract.checks import check_int
 
 from .. import BUILD
-from ..cli import UsageError
+from ..cli import make_folder
 
 
 def add_arguments(p):
@@ -31,13 +31,7 @@ def add_arguments(p):
 
 def check(args):
     check_int(args.seed, "Seed", minimum=0)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {args.out!r} is a file, not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UsageError(f"--out {args.out!r} cannot be made: {e.strerror}") from None
+    make_folder(args.out)
 
 
 def _table(s):

@@ -17,7 +17,7 @@ import tempfile
 from pathlib import Path
 
 from .. import BUILD
-from ..cli import UsageError
+from ..cli import UsageError, make_folder
 
 #: Written by a successful run, in this order.
 PLOTS = ("long_stroke.png", "transient_250w.png", "quasi_static.png", "efficiency_parameters.png",
@@ -82,28 +82,10 @@ def scenario(args):
         raise UsageError(f"{option}: {e}" if option else str(e)) from None
 
 
-def check_out(path):
-    """Make the folder ``path`` if missing; a clear :class:`UsageError` if it cannot be.
-
-    Returns
-    -------
-    pathlib.Path
-    """
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out must be a folder, not the file {path!r}")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UsageError(f"--out {path!r} cannot be made: {e.strerror or e}") from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise UsageError(f"--out {path!r} is not writable")
-    return out
-
 
 def check(args):
     scenario(args)
-    check_out(args.out)
+    make_folder(args.out)
 
 
 def _write_plots(out, figures):
@@ -139,7 +121,7 @@ def run(args):
         from mlcms.plots import cpt as plots
 
         s = scenario(args)
-        out = check_out(args.out)
+        out = make_folder(args.out)
         rx = sc.default_receiver(s)
         progress.update(1)
         scen = sc.run(s, rx)

@@ -7,7 +7,7 @@ for the thesis' 24.756 MHz clock unless ``--clk-hz`` says otherwise.
 
 import sys
 
-from ..cli import check_out_folder
+from ..cli import make_folder
 
 
 def add_arguments(p):
@@ -20,7 +20,7 @@ def check(args):
     from contract.checks import check_int
 
     check_int(args.clk_hz, "argument --clk-hz: clock frequency", minimum=20_480_000)
-    check_out_folder(args.out)
+    make_folder(args.out)
 
 
 def run(args):

@@ -120,8 +120,8 @@ def test_bad_cpt_option_is_one_line_on_stderr_exit_2_and_no_work(argv, message, 
 def test_out_that_is_a_file_or_cannot_be_made_is_a_clear_error(tmp_path, capsys):
     f = tmp_path / "file.png"
     f.write_bytes(b"keep")
-    for out, message in ((f, f"--out must be a folder, not the file {str(f)!r}"),
-                         (f / "sub", f"--out {str(f / 'sub')!r} cannot be made: Not a directory")):
+    for out, message in ((f, f"--out {str(f)!r} is a file, not a folder"),
+                         (f / "sub", f"--out {str(f / 'sub')!r} cannot be made: {str(f)!r} is a file")):
         with pytest.raises(SystemExit) as e:
             main(["cpt", "--quick", "--out", str(out)])
         assert e.value.code == 2
