@@ -19,7 +19,7 @@ class AD5754R:
 
     SCLK_MAX_HZ = 30e6
 
-    def __init__(self, dut, lane):
+    def __init__(self, dut, lane, start=True):
         self.dut, self.lane = dut, lane
         self.input = [0] * 4
         self.dac = [0] * 4
@@ -28,8 +28,17 @@ class AD5754R:
         self.frames = []          # every 24-bit word received
         self.updates = []         # (time ns, DAC registers) at each LDAC fall
         self.errors = []
-        cocotb.start_soon(self._frames())
-        cocotb.start_soon(self._ldac())
+        if start:
+            cocotb.start_soon(self._frames())
+            cocotb.start_soon(self._ldac())
+
+    def _frame(self, bits):
+        if len(bits) != 24:
+            self.errors.append(f"frame of {len(bits)} bits")
+            return
+        word = int("".join(map(str, bits)), 2)
+        self.frames.append(word)
+        self._write(word)
 
     async def _frames(self):
         dut = self.dut
@@ -45,12 +54,7 @@ class AD5754R:
                     self.errors.append(f"SCLK faster than 30 MHz at {now} ns")
                 last_fall = now
                 bits.append((int(dut.sdin.value) >> self.lane) & 1)
-            if len(bits) != 24:
-                self.errors.append(f"frame of {len(bits)} bits")
-                continue
-            word = int("".join(map(str, bits)), 2)
-            self.frames.append(word)
-            self._write(word)
+            self._frame(bits)
 
     def _write(self, word):
         rw, zero = word >> 23, (word >> 22) & 1
@@ -73,6 +77,47 @@ class AD5754R:
             await FallingEdge(self.dut.ldac_n)
             self.dac = list(self.input)
             self.updates.append((get_sim_time("ns"), list(self.dac)))
+
+
+class AD5754RPair:
+    """The AD5754Rs of one bus (shared SCLK, SYNC and LDAC; one ``sdin`` bit
+    each), decoded by one coroutine: the same frames, words and updates as
+    one :class:`AD5754R` per lane, at half the simulator wake-ups.
+
+    ``chips``: the :class:`AD5754R` of each lane (``updates``, ``errors``, ...).
+    """
+
+    def __init__(self, dut, lanes=(0, 1)):
+        self.dut = dut
+        self.chips = [AD5754R(dut, lane, start=False) for lane in lanes]
+        cocotb.start_soon(self._frames())
+        cocotb.start_soon(self._ldac())
+
+    async def _frames(self):
+        dut, chips = self.dut, self.chips
+        while True:
+            await FallingEdge(dut.sync_n)
+            words, last_fall = [], None
+            while True:
+                trig = await First(FallingEdge(dut.sclk), RisingEdge(dut.sync_n))
+                if trig is not None and int(dut.sync_n.value) == 1:
+                    break
+                now = get_sim_time("ns")
+                if last_fall is not None and 1e9 / (now - last_fall) > AD5754R.SCLK_MAX_HZ * 1.0001:
+                    for chip in chips:
+                        chip.errors.append(f"SCLK faster than 30 MHz at {now} ns")
+                last_fall = now
+                words.append(int(dut.sdin.value))
+            for chip in chips:
+                chip._frame([(w >> chip.lane) & 1 for w in words])
+
+    async def _ldac(self):
+        while True:
+            await FallingEdge(self.dut.ldac_n)
+            now = get_sim_time("ns")
+            for chip in self.chips:
+                chip.dac = list(chip.input)
+                chip.updates.append((now, list(chip.dac)))
 
 
 class AD7476A:

@@ -1,0 +1,441 @@
+"""cocotb bench: the whole system in one simulation (``firmware/system.py``).
+
+::
+
+    controller (SPI frames, this bench)  PC (host.driver over the UART)
+              |                             |
+              v                             v
+       ground design (clk_ground) --radio__tx--> Channel --> platform__radio__rx
+              ^                                                  |
+              +-- ground__radio__rx <-- Channel <-- radio__tx -- platform design (clk_platform)
+                                                                  |  DACs (2 x AD5754R model)
+                                                                  |  encoders (motion -> A/B lines)
+                                                                  |  bus ADC (AD7476A model)
+
+Both designs run on their own crystal (``ppm`` each, a phase between
+them), joined by the channel model (``sim/system/channel.py``) in both
+directions. The driver configures the ground design over the simulated
+UART, as a PC does; the real-time controller is an SPI master that sends
+one frame per control period with its own time base, as the thesis'
+dSpace did, reading back in each frame the newest uplink payload and its
+age.
+
+Expectations come from the host models only: ``host.link.receiver`` on the
+lines as each design received them (the packets each side took, the
+counters each side must show), ``host.motion.commutator`` (the DAC words of
+each amplitude at each position), ``host.platform.watchdog`` (when the motors
+must be off), ``contract.payload`` (the fields).
+
+What each run measures (``docs/system.md``):
+
+- ``dac_delay``: the end of a frame's setpoints (the SCLK edge that samples
+  MOSI bit 63) to the first DAC update (LDAC falling) with that frame's
+  currents;
+- ``loop_delay``: the same frame end to the moment the positions sampled in
+  answer to it are readable at the ground port: the ground receiver's valid
+  cycle, read from the pins (a later frame's MISO: its trigger cycle less the
+  age it reports) and held to the host receiver model's valid cycle on the
+  recorded line;
+- losses, undetected errors (a packet taken that nobody sent), DAC updates
+  with a motor on that no valid packet commanded (``garbage_enables``), the
+  watchdog's reaction time after the last good packet.
+
+Parameters (:func:`sim.harness.params`): ``bit_rate`` (the build's), ``mode``
+(``sync`` or ``free``), ``frames``, ``control_hz``, ``ber``, ``burst``,
+``jitter_ps``, ``ppm`` ([ground, platform]), ``faults`` (list of
+``{"kind": "stuck"|"garbage", "direction": "down"|"up", "frame": k,
+"frames": n}``), ``seed``, ``result`` (a JSON file for the figures).
+"""
+
+import json
+import math
+
+import cocotb
+import numpy as np
+from cocotb.task import bridge, resume
+from cocotb.triggers import Timer
+from cocotb.utils import get_sim_time
+
+from contract.payload import DOWNLINK, MOTORS, UPLINK, pack, unpack
+from firmware.platform import MOTOR_COUNTS_PER_PERIOD
+from host.driver import Driver
+from host.driver import spi as spiframe
+from host.link.packet import PACKET_BITS
+from host.link.receiver import Receiver
+from host.motion.commutator import CommutatorModel, MultiCommutatorModel
+from host.platform.watchdog import timeout_cycles
+from sim.driver.transport import CocotbTransport
+from sim.firmware.common import Recorder, drive
+from sim.ground.spi_master import SpiMaster
+from sim.harness import Bench, params
+from sim.motion.encoder import lines
+from sim.motion.spi_devices import AD5754RPair, AD7476A
+from sim.system.channel import Channel
+
+P = params()
+CLK_HZ = int(P.get("clk_hz", 24_756_000))
+BIT_RATE = int(P.get("bit_rate", 1_280_000))
+MODE = P.get("mode", "sync")
+FRAMES = int(P.get("frames", 40))
+CONTROL_HZ = float(P.get("control_hz", 8000.0))
+BER = float(P.get("ber", 0.0))
+BURST = P.get("burst")
+JITTER_PS = int(P.get("jitter_ps", 0))
+PPM = P.get("ppm", [50.0, -50.0])
+FAULTS = P.get("faults", [])
+SEED = int(P.get("seed", 1))
+#: SCLK of the controller: below f_clk / 4 (docs/spi-frame.md).
+SCLK_HZ = float(P.get("sclk_hz", 6.0e6))
+#: The frame length: the downlink payload and the uplink age (96 bits).
+FRAME_BITS = 8 * spiframe.MIN_BYTES
+#: The watchdog's default (docs/watchdog.md): 8 packet periods.
+WATCHDOG_PACKETS = 8
+COUNTS = tuple(MOTOR_COUNTS_PER_PERIOD)
+#: DAC loop at SCLK = f_clk / 2 (docs/motion.md) and the commutator's round.
+DAC_LOOP = 3 * 52 + 2
+COMM_ROUND = MultiCommutatorModel(COUNTS).cycles_per_update
+#: 57 V on the bus ADC (12 bits, 2.5 V, 1/30): inside the buffer's band.
+NOMINAL_CODE = int(57.0 / (2.5 / 4096 * 30))
+
+
+def period_ps(ppm):
+    """An even clock period in ps for the nominal clock ``ppm`` fast."""
+    p = 1e12 / (CLK_HZ * (1 + ppm * 1e-6))
+    return 2 * int(round(p / 2))
+
+
+class Pins:
+    def __init__(self, **handles):
+        self.__dict__.update(handles)
+
+
+class Lanes:
+    def __init__(self, *handles):
+        self.handles = handles
+
+    @property
+    def value(self):
+        return sum(int(h.value) << i for i, h in enumerate(self.handles))
+
+
+def figures(dut, **values):
+    dut._log.info("FIGURES " + json.dumps(values, sort_keys=True))
+
+
+def pattern(k):
+    """Frame ``k``'s enables: 1..7, different in any 7 frames in a row (the
+    uplink carries the applied enables back, so it names the frame it answers)."""
+    return k % 7 + 1
+
+
+def amplitudes(k):
+    """Frame ``k``'s three current amplitudes (each frame's differ from the last)."""
+    return tuple(int(((k * 7919 + 3001 * i) % 50_000) - 25_000) or 1 for i in range(MOTORS))
+
+
+class System:
+    """The DUT, its device models, the channel, the controller and the records."""
+
+    def __init__(self, dut):
+        self.dut = dut
+        self.pg, self.pp = period_ps(PPM[0]), period_ps(PPM[1])
+        control_ps = round(1e12 / CONTROL_HZ)
+        self.control_ps = control_ps
+        #: after the driver's configuration over the UART (about 200 us)
+        self.first_frame_ps = 320_000_000
+        total_ps = self.first_frame_ps + (FRAMES + 6) * control_ps
+        self.n_ground = total_ps // self.pg + 10
+        self.n_platform = total_ps // self.pp + 10
+        self.timeout = timeout_cycles(CLK_HZ, BIT_RATE, WATCHDOG_PACKETS)
+        # inputs at rest
+        dut.ground__radio__rx.value = 0
+        dut.platform__radio__rx.value = 0
+        for i in range(MOTORS):
+            for pin in ("a", "b", "index"):
+                getattr(dut, f"platform__encoder{i}__{pin}").value = 0
+        self.spi = SpiMaster(Pins(cs_n=dut.ground__spi__cs_n, sclk=dut.ground__spi__sclk,
+                                  mosi=dut.ground__spi__copi, miso=dut.ground__spi__cipo), self.pg)
+        self.transport = CocotbTransport(dut.ground__uart__rx, dut.ground__uart__tx)
+        dac = Pins(sync_n=dut.platform__dac__sync_n, sclk=dut.platform__dac__sclk,
+                   ldac_n=dut.platform__dac__ldac_n,
+                   sdin=Lanes(dut.platform__dac__sdin0, dut.platform__dac__sdin1))
+        self.dacs = AD5754RPair(dac).chips
+        self.adc = AD7476A(Pins(cs_n=dut.platform__adc__cs_n, sclk=dut.platform__adc__sclk,
+                                sdata=dut.platform__adc__sdata), lambda: (NOMINAL_CODE, 0))
+        # the motors: a slow move each (counts per platform cycle), true positions per cycle
+        c = np.arange(self.n_platform)
+        speeds = (0.004, -0.003, 0.002)
+        self.x = np.array([0.5 + s * np.clip(c - 2000, 0, None) for s in speeds])
+        self.frames = []
+
+    async def start(self):
+        dut = self.dut
+        self.gb = Bench(dut, clk="clk_ground", rst="rst_ground", period_ps=self.pg)
+        self.pb = Bench(dut, clk="clk_platform", rst="rst_platform", period_ps=self.pp)
+        await self.gb.start()
+        await Timer(2 * 6_789, unit="ps")           # the crystals' phase
+        await self.pb.start()
+        rng = np.random.default_rng(SEED)
+        for i in range(MOTORS):
+            a, b = lines(self.x[i], rng, skew=SKEW, noise=0.0)
+            cocotb.start_soon(drive(self.pb, getattr(dut, f"platform__encoder{i}__a"), a))
+            cocotb.start_soon(drive(self.pb, getattr(dut, f"platform__encoder{i}__b"), b))
+        self.rec = {
+            "platform_rx": Recorder(self.pb, dut.platform__radio__rx),
+            "ground_rx": Recorder(self.gb, dut.ground__radio__rx),
+        }
+        for r in self.rec.values():
+            cocotb.start_soon(r.run())
+        kw = dict(jitter_ps=JITTER_PS, ber=BER, burst=tuple(BURST) if BURST else None)
+        self.down = Channel(dut.ground__radio__tx, dut.platform__radio__rx, BIT_RATE, seed=SEED, **kw).start()
+        self.up = Channel(dut.platform__radio__tx, dut.ground__radio__rx, BIT_RATE, seed=SEED + 1,
+                          **kw).start()
+        for f in FAULTS:
+            ch = self.down if f["direction"] == "down" else self.up
+            start = self.first_frame_ps + f["frame"] * self.control_ps
+            length = f["frames"] * self.control_ps
+            (ch.stuck if f["kind"] == "stuck" else ch.garbage)(start, length)
+
+    async def controller(self):
+        """One SPI frame per control period, on the controller's own time base."""
+        for k in range(FRAMES):
+            t = self.first_frame_ps + k * self.control_ps + 2 * int(k * 1237 % 5000)
+            wait = t - get_sim_time("ps")
+            if wait > 0:
+                await Timer(wait, unit="ps")
+            mosi = spiframe.mosi_bytes(amplitudes=amplitudes(k), enables=_bits(pattern(k)),
+                                       nbytes=spiframe.MIN_BYTES)
+            r = await self.spi.frame(int.from_bytes(mosi, "big"), FRAME_BITS, SCLK_HZ)
+            r["k"] = k
+            r["parsed"] = spiframe.parse(r["miso"].to_bytes(spiframe.MIN_BYTES, "big"), clk_hz=CLK_HZ)
+            self.frames.append(r)
+
+
+def _bits(p):
+    return tuple((p >> i) & 1 for i in range(MOTORS))
+
+
+def ground_cycle(sysm, t_ps):
+    return int((t_ps - sysm.gb.t0) // sysm.pg)
+
+
+def platform_cycle(sysm, t_ps):
+    return int((t_ps - sysm.pb.t0) // sysm.pp)
+
+
+_WORDS = {}
+
+
+def motor_words(i, amplitude, enable, count):
+    """Motor ``i``'s two DAC words (u, v) of the host commutator model at ``count``."""
+    key = (i, amplitude, enable, count)
+    if key not in _WORDS:
+        _, u, v = CommutatorModel(COUNTS[i]).update(int(count) % (1 << 20), amplitude, 0,
+                                                     enable=bool(enable))
+        _WORDS[key] = (u, v)
+    return _WORDS[key]
+
+
+#: The encoder lines' thresholds (``sim.motion.encoder.lines`` skew): the
+#: decoder's count lies between floor(x - 0.1) and floor(x + 0.15).
+SKEW = (0.15, -0.1)
+
+
+def count_range(x):
+    """The counts a decoder may hold having seen true positions ``x`` (the lines' skew)."""
+    return range(int(np.floor(x.min() + min(SKEW))), int(np.floor(x.max() + max(SKEW))) + 1)
+
+
+def analyse(sysm):
+    """Every check of the run, and its figures."""
+    dut = sysm.dut
+    pg, pp = sysm.pg, sysm.pp
+    n_p = sysm.pb.now_cycle()
+    n_g = sysm.gb.now_cycle()
+    frames = sysm.frames
+    sent = {pack(DOWNLINK, **{f"amplitude{i}": amplitudes(f["k"])[i] for i in range(MOTORS)},
+                 **{f"enable{i}": _bits(pattern(f["k"]))[i] for i in range(MOTORS)}): f["k"]
+            for f in frames}
+    # --- downlink as the platform took it (host receiver model on its line)
+    down = Receiver(CLK_HZ, BIT_RATE, 1).run(sysm.rec["platform_rx"].line(n_p))
+    down_t = [sysm.pb.t0 + int(c) * pp for c in down.packet_cycles]
+    down_k = []
+    undetected = 0
+    for p in down.payloads.tolist():
+        if int(p) in sent:
+            down_k.append(sent[int(p)])
+        else:
+            down_k.append(None)
+            undetected += 1
+    raw = int(dut.platform__link.value)
+    plat_stats = {k: (raw >> (32 * j)) & 0xFFFFFFFF for j, k in
+                  enumerate(("start_seen", "ok", "corrected", "ecc", "code", "crc"))}
+    assert plat_stats == {k: down.stats[k] for k in plat_stats}, \
+        f"platform link counters {plat_stats}, host model {down.stats}"
+
+    # --- DAC updates against the host models
+    a, b = sysm.dacs
+    assert not (a.errors + b.errors + sysm.adc.errors), a.errors + b.errors + sysm.adc.errors
+    updates = [(round(ta * 1000), tuple(da[:3] + db[:3])) for (ta, da), (_, db) in zip(a.updates, b.updates)]
+    # cycles: a DAC word's inputs are at most this old at LDAC (the platform
+    # bench's bound: a commutator round and two DAC loops), and a margin
+    window = 1 + COMM_ROUND + 2 * DAC_LOOP + 8
+    zero = (0,) * 6
+    garbage_enables = 0
+    unexplained = []
+    applied = []                                # (update time, frame k whose currents all three motors show, or "off")
+    di = 0
+    for t, words in updates:
+        c = platform_cycle(sysm, t)
+        lo_t = t - window * pp
+        # payloads in effect during [lo_t, t]: the last valid before lo_t and every valid in the window
+        cands = []
+        while di < len(down_t) and down_t[di] <= lo_t:
+            di += 1
+        if di > 0:
+            cands.append(down_k[di - 1])
+        j = di
+        while j < len(down_t) and down_t[j] <= t:
+            cands.append(down_k[j])
+            j += 1
+        cands = [k for k in cands if k is not None]
+        counts = [count_range(sysm.x[i][max(0, c - window):c + 1]) for i in range(MOTORS)]
+        # each motor on its own (the time-shared commutator moves one motor at a time)
+        per_motor = []
+        for i in range(MOTORS):
+            uv = words[2 * i:2 * i + 2]
+            ks = set()
+            for k in cands:
+                amp, en = amplitudes(k)[i], _bits(pattern(k))[i]
+                if any(motor_words(i, amp, en, n) == uv for n in counts[i]):
+                    ks.add(k)
+            per_motor.append(ks)
+            if not ks and uv != (0, 0):
+                garbage_enables += 1
+            if not ks:
+                # zero: the watchdog's safe state (no packet yet, or none for the
+                # timeout); anything else is unexplained
+                last = down_t[di - 1] if di > 0 else None
+                off_ok = uv == (0, 0) and (last is None or t - last >= (sysm.timeout - window) * pp)
+                if not off_ok:
+                    unexplained.append((c, i, words, sorted(cands), [round(sysm.x[m][c], 2) for m in range(MOTORS)]))
+        full = set.intersection(*per_motor)
+        applied.append((t, "off" if words == zero and not full else (max(full) if full else None)))
+    dut._log.info(f"downlink taken (platform cycle, frame): {[(platform_cycle(sysm, t), k) for t, k in zip(down_t, down_k)]}")
+    dut._log.info(f"frames (ground cycle of cs fall, end): {[(ground_cycle(sysm, f['cs_fall']), ground_cycle(sysm, f['rises'][63])) for f in frames]}")
+    assert not unexplained, f"{len(unexplained)} DAC updates no host model explains, first {unexplained[:3]}"
+
+    # watchdog: motors off within the documented time after the last good packet
+    watchdog_us = []
+    valid_c = np.array([int(c) for c in down.packet_cycles])
+    for idx in range(len(valid_c)):
+        nxt = valid_c[idx + 1] if idx + 1 < len(valid_c) else n_p
+        if nxt - valid_c[idx] > sysm.timeout + window:
+            t_last = down_t[idx]
+            off = next((t for t, m in applied if t > t_last and m == "off"), None)
+            assert off is not None, f"motors not off after the last good packet at {t_last} ps"
+            watchdog_us.append((off - t_last) / 1e6)
+            limit_us = (sysm.timeout + window) * pp / 1e6
+            assert watchdog_us[-1] <= limit_us, f"motors off {watchdog_us[-1]} us after, limit {limit_us}"
+
+    # --- dac delay per frame
+    dac_delay = {}
+    ui = 0
+    for f in frames:
+        t_end = f["rises"][63]
+        while ui < len(applied) and applied[ui][0] <= t_end:
+            ui += 1
+        for t, m in applied[ui:ui + 40]:
+            if m == f["k"]:
+                dac_delay[f["k"]] = (t - t_end) / 1e6
+                break
+
+    # --- uplink as the ground took it, and read at the ground port
+    up = Receiver(CLK_HZ, BIT_RATE, 1).run(sysm.rec["ground_rx"].line(n_g))
+    up_c = set(int(c) for c in up.packet_cycles)
+    readable = {}                               # ground valid cycle -> uplink fields
+    for f in frames:
+        pf = f["parsed"]
+        if pf["age_cycles"] is None:
+            continue
+        trig = ground_cycle(sysm, f["cs_fall"]) + 2
+        valid = trig - pf["age_cycles"]
+        assert valid in up_c or valid - 1 in up_c or valid + 1 in up_c, \
+            f"frame {f['k']}: the uplink read (valid in cycle {valid}) is not one the host model took"
+        readable[valid] = pf
+    # every uplink packet the model took carries the encoder positions of its latch
+    bit_ps = 1e12 / BIT_RATE
+    for c, p in zip(up.packet_cycles.tolist(), up.payloads.tolist()):
+        fields = unpack(UPLINK, int(p))
+        t_valid = sysm.gb.t0 + int(c) * pg
+        lo = int(platform_cycle(sysm, t_valid - (PACKET_BITS - 16 + 3) * bit_ps))
+        hi = int(platform_cycle(sysm, t_valid - (PACKET_BITS - 16 - 1) * bit_ps))
+        for i in range(MOTORS):
+            seg = sysm.x[i][max(0, lo - 8):max(1, hi)]
+            got = fields[f"position{i}"]
+            ok = any(n % (1 << 20) == got for n in count_range(seg))
+            assert ok, f"uplink at ground cycle {c}: position{i} {got}, encoder {seg.min():.2f}..{seg.max():.2f}"
+    loop = {}
+    items = sorted(readable.items())
+    for f in frames:
+        t_end = f["rises"][63]
+        want = _bits(pattern(f["k"]))
+        for valid, pf in items:
+            t_r = sysm.gb.t0 + valid * pg
+            if t_r <= t_end:
+                continue
+            if t_r - t_end > 4 * PACKET_BITS * bit_ps + sysm.control_ps:
+                break
+            if tuple(int(e) for e in pf["enabled"]) == want and not pf["watchdog"]:
+                loop[f["k"]] = (t_r - t_end) / 1e6
+                break
+    return dict(down=down, up=up, dac_delay=dac_delay, loop=loop, undetected=undetected,
+                garbage_enables=garbage_enables, watchdog_us=watchdog_us, updates=len(updates),
+                plat_stats=plat_stats)
+
+
+def stats(values):
+    v = list(values)
+    if not v:
+        return None
+    return {"mean": float(np.mean(v)), "min": float(min(v)), "max": float(max(v)), "n": len(v)}
+
+
+@cocotb.test()
+async def system(dut):
+    """The run the parameters describe: every check of :func:`analyse`, figures to ``result``."""
+    s = System(dut)
+    await s.start()
+
+    def configure(transport):
+        d = Driver(transport)
+        d.configure(free_running=(MODE == "free"), source="spi")
+        return d.config()
+
+    config = await bridge(configure)(s.transport)
+    assert get_sim_time("ps") < s.first_frame_ps, "the driver's configuration ran into the first frame"
+    await s.controller()
+    await Timer(4 * PACKET_BITS * round(1e12 / BIT_RATE), unit="ps")
+
+    def counters(transport):
+        return Driver(transport).link_counters()
+
+    ground_counters = await bridge(counters)(s.transport)
+    r = analyse(s)
+    up = r["up"]
+    model = {k: up.stats[k] for k in ("start_seen", "ok", "corrected", "ecc", "code", "crc")}
+    got = {k: ground_counters[f"rx_{k}"] for k in model}
+    assert got == model, f"ground link counters {got}, host model {model}"
+    result = {
+        "mode": MODE, "bit_rate": BIT_RATE, "frames": FRAMES, "control_hz": CONTROL_HZ, "ber": BER,
+        "ppm": PPM, "dac_delay_us": stats(r["dac_delay"].values()), "loop_delay_us": stats(r["loop"].values()),
+        "packets": FRAMES, "down_taken": len(r["down"].payloads), "up_taken": len(up.payloads),
+        "answered": len(r["loop"]), "undetected": r["undetected"], "garbage_enables": r["garbage_enables"],
+        "watchdog_us_max": max(r["watchdog_us"], default=None), "dac_updates": r["updates"],
+        "errors_injected": [s.down.errors, s.up.errors], "config": str(config),
+        "platform_counters": r["plat_stats"], "ground_counters": got,
+    }
+    figures(dut, **result)
+    if P.get("result"):
+        with open(P["result"], "w") as fh:
+            json.dump(result, fh, indent=1, sort_keys=True)
