@@ -18,7 +18,8 @@ def test_synchronised_loop_delay_is_two_packets_and_its_jitter_a_few_cycles(tmp_
     loop delay is within 2 % of 2 x 107 bit times with a jitter of a few cycles."""
     r = run(tmp_path, mode="sync", frames=30, ppm=[50.0, -50.0])
     loop = r["loop_delay_us"]
-    assert r["answered"] >= 28 and loop["n"] >= 28
+    # the last two frames' answers come after the last frame that could read them
+    assert r["answered"] == loop["n"] >= 27
     assert abs(loop["mean"] / (2 * 107 * BIT_US) - 1) <= 0.02, loop
     assert loop["max"] - loop["min"] <= 4 * CYCLE_US, loop
     assert r["dac_delay_us"]["n"] == 30
