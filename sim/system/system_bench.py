@@ -42,7 +42,7 @@ What each run measures (``docs/system.md``):
 
 Parameters (:func:`sim.harness.params`): ``bit_rate`` (the build's), ``mode``
 (``sync`` or ``free``), ``frames``, ``control_hz``, ``ber``, ``burst``,
-``jitter_ps``, ``ppm`` ([ground, platform]), ``faults`` (list of
+``jitter_ps``, ``ppm`` ([ground, platform]), ``progress`` (a file: a line ``k frames`` every 10 frames), ``faults`` (list of
 ``{"kind": "stuck"|"garbage", "direction": "down"|"up", "frame": k,
 "frames": n}``), ``seed``, ``result`` (a JSON file for the figures).
 """
@@ -198,7 +198,10 @@ class System:
 
     async def controller(self):
         """One SPI frame per control period, on the controller's own time base."""
+        progress = open(P["progress"], "a", buffering=1) if P.get("progress") else None
         for k in range(FRAMES):
+            if progress is not None and k % 10 == 0:
+                progress.write(f"{k} {FRAMES}\n")
             t = self.first_frame_ps + k * self.control_ps + 2 * int(k * 1237 % 5000)
             wait = t - get_sim_time("ps")
             if wait > 0:
@@ -209,6 +212,9 @@ class System:
             r["k"] = k
             r["parsed"] = spiframe.parse(r["miso"].to_bytes(spiframe.MIN_BYTES, "big"), clk_hz=CLK_HZ)
             self.frames.append(r)
+        if progress is not None:
+            progress.write(f"{FRAMES} {FRAMES}\n")
+            progress.close()
 
 
 def _bits(p):
