@@ -78,6 +78,7 @@ COMMANDS = {
     "actuator": ("mlcms.commands.actuator", "planar actuator commutation study (plots)"),
     "control": ("mlcms.commands.control", "closed-loop wireless motion-control study (plots and summary)"),
     "monitor": ("mlcms.commands.monitor", "the ground design's link live: counters, loss, uplink age, motors (--sim: simulated)"),
+    "system": ("mlcms.commands.system", "the whole loop simulated: controller, both designs, radio, motors (latency, loss)"),
 }
 
 

@@ -1,0 +1,302 @@
+"""``mlcms bench system``: the whole loop's latency, jitter and losses on the simulated designs.
+
+Every run is the cocotb system bench (``sim/system/system_bench.py``): both
+FPGA designs in one simulation (``firmware/system.py``) on two crystals
+(+50 ppm ground, -50 ppm platform), joined by the channel model in both
+directions; the driver configures the ground design over the simulated UART
+and a controller sends one SPI frame per control period (8 kHz). The bench
+holds every DAC word, uplink position and counter to the host models; a run
+whose checks fail is an error here, not a figure.
+
+Runs: each thesis bit rate in both modes (``sync``: one packet per SPI
+frame, START at chip select; ``free``: the ground transmitter back to back
+with the latest SPI payload), on a channel with BER ``BER``; then one fault
+scenario at 1.28 Mbit/s (a stuck downlink for 12 frames, then a garbage burst
+of 4 frames) for the watchdog.
+
+Keys of ``build/bench/system.json`` (rates as strings in bit/s):
+
+- ``loop_delay_us[mode][rate]`` = ``{mean, min, max}``: end of a frame's
+  setpoints (the SCLK edge sampling MOSI bit 63) to the positions sampled in
+  answer to it readable at the ground port; ``jitter_us[mode][rate]`` its
+  max - min;
+- ``dac_delay_us[mode][rate]`` = ``{mean, min, max}``: the same frame end to
+  the first DAC update (LDAC) with that frame's currents;
+- ``watchdog_us_max``: last good downlink packet to zero current, the worst
+  of all runs (the fault scenario trips it);
+- ``packets``: frames sent, all runs; ``packets_lost``: frames whose setpoints
+  never reached the platform (:func:`lost`), all runs, the fault scenario's
+  included; ``undetected``: packets taken that nobody sent; ``garbage_enables``:
+  DAC updates with a motor on that no valid packet commanded (must be 0).
+
+Uplink losses are not in ``packets_lost``: the bench does not report how
+many uplink packets the platform sent, so a loss count of them would be a
+guess (``mlcms system`` shows the ground receiver's dropped decodes).
+"""
+
+import json
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+#: The thesis' bit rates (spec/system.md), bit/s.
+RATES = (768_000, 1_024_000, 1_280_000, 1_536_000)
+MODES = ("sync", "free")
+CLK_HZ = 24_756_000
+#: The crystals' offsets, ground and platform (the issue: +-50 ppm at least).
+PPM = (50.0, -50.0)
+#: The channel of the rate x mode runs: the issue's CI sample's BER.
+BER = 1e-3
+#: Frames per rate x mode run, full and quick.
+FRAMES = {False: 100, True: 8}
+#: The fault scenario (full, quick): a stuck downlink long enough to trip
+#: the watchdog (8 packet periods: 769 us at 1.28 Mbit/s, 6.2 frames at 8 kHz),
+#: then a garbage burst.
+FAULT_RATE = 1_280_000
+FAULTS = {
+    False: dict(frames=40, faults=[{"kind": "stuck", "direction": "down", "frame": 5, "frames": 12},
+                                   {"kind": "garbage", "direction": "down", "frame": 25, "frames": 4}]),
+    True: dict(frames=14, faults=[{"kind": "stuck", "direction": "down", "frame": 2, "frames": 8},
+                                  {"kind": "garbage", "direction": "down", "frame": 11, "frames": 2}]),
+}
+
+
+class RunFailed(RuntimeError):
+    """A system run whose checks failed (the message names the run and its log)."""
+
+
+def design(bit_rate):
+    """The system top of the tests (``tests/system/helpers.py``): the same
+    parameters, so the same compiled design (one per bit rate, cached)."""
+    from firmware.system import SystemTop
+
+    return SystemTop(clk_hz=CLK_HZ, bit_rate=bit_rate, ground={"selector": True})
+
+
+#: One emit at a time (Amaranth elaborates in this process; runs go two at a
+#: time in threads), and once per bit rate in a process.
+_EMIT_LOCK = threading.Lock()
+_VERILOG = {}
+
+
+def control_hz(bit_rate):
+    """The controller's rate at ``bit_rate``: the thesis' 8 kHz (ch. 6.3) where
+    a packet (123 bits) fits in its period; 6 kHz at 0.768 Mbit/s, whose packet
+    (160 us) is longer than 125 us (8 kHz would skip every other frame)."""
+    from host.link.packet import PACKET_BITS
+
+    return 8000.0 if PACKET_BITS / bit_rate <= 1 / 8000 else 6000.0
+
+
+def run(bit_rate, mode, frames, *, ber=0.0, faults=(), seed=1, ppm=PPM, on_progress=None, poll_s=0.25):
+    """One system bench run; returns its figures (the bench's ``result`` JSON).
+
+    Parameters
+    ----------
+    bit_rate : int, bit/s
+    mode : ``"sync"`` or ``"free"``
+    frames : int
+        Control periods (SPI frames) to send, at :func:`control_hz`.
+    ber : float
+        Bit error ratio of both channels.
+    faults : list of dict
+        The bench's fault schedule.
+    seed : int
+    ppm : (float, float)
+        Ground and platform crystal offsets, ppm.
+    on_progress : callable or None
+        ``on_progress(phase, k)`` every ``poll_s`` seconds: ``phase`` is
+        ``"emit"``, ``"compile"`` (once per design content, cached in
+        ``build/sim/``), ``"configure"`` (the simulation up to the first
+        frame: the driver over the UART) or ``"simulate"``; ``k`` the frames
+        sent so far (the bench's progress file, every 10 frames).
+
+    Raises
+    ------
+    RunFailed
+        The bench's checks failed (the first failure and the simulator log).
+    """
+    from .. import toolchain
+
+    with tempfile.TemporaryDirectory(prefix="mlcms-system-") as tmp:
+        result = Path(tmp) / "result.json"
+        progress = Path(tmp) / "progress"
+        progress.write_text("")
+        params = {"bit_rate": bit_rate, "mode": mode, "frames": frames, "ber": ber, "ppm": list(ppm),
+                  "control_hz": control_hz(bit_rate), "faults": list(faults), "seed": seed,
+                  "result": str(result), "progress": str(progress)}
+        state = {"phase": "emit", "error": None}
+
+        # What run_bench does, in steps, so that the phase can be shown.
+        def job():
+            try:
+                with _EMIT_LOCK:
+                    if bit_rate not in _VERILOG:
+                        _VERILOG[bit_rate] = toolchain.emit(design(bit_rate), "system")
+                state["phase"] = "compile"
+                build_dir = toolchain.compile_design("system", {"system.v": _VERILOG[bit_rate]}, "system")
+                state["phase"] = "configure"
+                toolchain.simulate(build_dir, "system", "sim.system.system_bench", params=params)
+            except BaseException as e:       # handed to the caller's thread
+                state["error"] = e
+
+        # The run in a thread, so that this one can follow it (the simulator
+        # itself runs in a subprocess).
+        worker = threading.Thread(target=job, name=f"system-{bit_rate}-{mode}", daemon=True)
+        worker.start()
+        k = 0
+        while worker.is_alive():
+            worker.join(poll_s)
+            lines = progress.read_text().split()
+            if len(lines) >= 2:
+                k = int(lines[-2])
+                if state["phase"] == "configure":
+                    state["phase"] = "simulate"
+            if on_progress is not None:
+                on_progress(state["phase"], k)
+        e = state["error"]
+        if isinstance(e, AssertionError):
+            text = [line.strip() for line in str(e).strip().splitlines() if line.strip()]
+            first = text[1] if len(text) > 1 and text[0].startswith("cocotb tests failed") else text[0]
+            log = next((line for line in text if "simulator log" in line), "")
+            raise RunFailed(f"{bit_rate} bit/s {mode}: {first[:300]}{' ' + log if log else ''}") from None
+        if e is not None:
+            raise e
+        if on_progress is not None:
+            on_progress("done", frames)
+        return json.loads(result.read_text())
+
+
+def triple(stats):
+    """``{mean, min, max}`` of a bench statistic (None where nothing was measured)."""
+    if not stats:
+        return {"mean": None, "min": None, "max": None}
+    return {k: stats[k] for k in ("mean", "min", "max")}
+
+
+def lost(r):
+    """Frames of a run whose setpoints never reached the platform's DACs.
+
+    A frame counts as taken when a DAC update shows its currents (the
+    bench's ``dac_delay`` samples, one per frame). In ``sync`` mode that is
+    ``frames - down_taken`` (one packet per frame); in ``free`` mode a frame's
+    payload goes out in one or two back-to-back packets, and it is lost only
+    when none of them got through.
+    """
+    return r["frames"] - (r["dac_delay_us"]["n"] if r["dac_delay_us"] else 0)
+
+
+def figures(runs, fault=None):
+    """The bench's keys from system runs.
+
+    Parameters
+    ----------
+    runs : list of dict
+        Bench results (each has its ``mode`` and ``bit_rate``).
+    fault : dict or None
+        The fault scenario's result (counts into the totals and the watchdog).
+    """
+    out = {"loop_delay_us": {}, "jitter_us": {}, "dac_delay_us": {}}
+    for r in runs:
+        mode, rate = r["mode"], str(r["bit_rate"])
+        loop = triple(r["loop_delay_us"])
+        out["loop_delay_us"].setdefault(mode, {})[rate] = loop
+        out["jitter_us"].setdefault(mode, {})[rate] = (None if loop["max"] is None
+                                                      else loop["max"] - loop["min"])
+        out["dac_delay_us"].setdefault(mode, {})[rate] = triple(r["dac_delay_us"])
+    every = list(runs) + ([fault] if fault else [])
+    trips = [r["watchdog_us_max"] for r in every if r["watchdog_us_max"] is not None]
+    out["watchdog_us_max"] = max(trips) if trips else None
+    out["packets"] = sum(r["frames"] for r in every)
+    out["packets_lost"] = sum(lost(r) for r in every)
+    out["undetected"] = sum(r["undetected"] for r in every)
+    out["garbage_enables"] = sum(r["garbage_enables"] for r in every)
+    return out
+
+
+def prediction_us(bit_rate):
+    """The synchronised loop's air time: two packets' 107 bits after START, us."""
+    return 2 * 107 * 1e6 / bit_rate
+
+
+def _num(v, fmt="8.1f"):
+    return f"{v:{fmt}}" if v is not None else f"{'-':>{len(format(0.0, fmt))}}"
+
+
+def table(fig):
+    """The figures beside the thesis' (table 6.2 estimate, table 6.3 jitter), as text."""
+    from host.control.study import THESIS_DELAY_ESTIMATE_US, THESIS_JITTER_US
+
+    lines = [f"  {'mode':<5} {'rate':>7} {'loop mean':>9} {'min':>8} {'max':>8} {'jitter':>8} "
+             f"{'2x107 bit':>9} {'dac mean':>8} {'min':>8} {'max':>8} {'thesis 6.2':>10} {'thesis 6.3':>10}",
+             f"  {'':<5} {'Mbit/s':>7} {'us':>9} {'us':>8} {'us':>8} {'us':>8} {'us':>9} {'us':>8} {'us':>8} "
+             f"{'us':>8} {'delay us':>10} {'jitter us':>10}"]
+    for mode, per in fig["loop_delay_us"].items():
+        for rate, loop in per.items():
+            r = int(rate)
+            dac = fig["dac_delay_us"][mode][rate]
+            lines.append(f"  {mode:<5} {r / 1e6:>7.3f} {_num(loop['mean'], '9.1f')} {_num(loop['min'])} "
+                         f"{_num(loop['max'])} {_num(fig['jitter_us'][mode][rate], '8.2f')} "
+                         f"{prediction_us(r):>9.1f} {_num(dac['mean'])} {_num(dac['min'])} {_num(dac['max'])} "
+                         f"{THESIS_DELAY_ESTIMATE_US[r]:>10} {THESIS_JITTER_US[r]:>10}")
+    wd = fig["watchdog_us_max"]
+    lines.append(f"  thesis measured: 270 us mean added closed-loop delay at 1.536 Mbit/s (free running, "
+                 f"commutation in the controller)")
+    lines.append(f"  packets {fig['packets']}, downlink lost {fig['packets_lost']}, undetected "
+                 f"{fig['undetected']}, garbage enables {fig['garbage_enables']}, watchdog "
+                 f"{'-' if wd is None else f'{wd:.1f} us'} (last good packet to zero current, worst)")
+    return "\n".join(lines)
+
+
+def _say(text):
+    print(text, file=sys.stderr, flush=True)
+
+
+def measure(quick):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ..progress import bar
+
+    frames = FRAMES[quick]
+    fault = FAULTS[quick]
+    # by rate, so that the two workers compile two different designs at first
+    jobs = [dict(bit_rate=rate, mode=mode, frames=frames, ber=BER) for rate in RATES for mode in MODES]
+    jobs.insert(5, dict(bit_rate=FAULT_RATE, mode="sync", **fault))
+    t0 = time.perf_counter()
+    _say(f"bench system: {len(jobs) - 1} runs of {frames} frames (4 rates x sync/free, BER {BER:g}) and "
+         f"a fault scenario of {fault['frames']} frames, two at a time; each rate's design is emitted and "
+         f"compiled once (Verilator, about a minute each, then cached in build/sim/)")
+    lock = threading.Lock()
+    done = {}
+    failures = []
+    with bar(sum(j["frames"] for j in jobs), "bench system", unit="frame") as b:
+        def one(i, job):
+            name = f"{job['bit_rate'] / 1e6:.3f} Mbit/s {job['mode']}{' faults' if job.get('faults') else ''}"
+            phases = {}
+
+            def follow(phase, k):
+                with lock:
+                    if phases.get("last") != phase:
+                        phases["last"] = phase
+                        _say(f"  [{i}/{len(jobs)}] {name}: {phase} (t = {time.perf_counter() - t0:.0f} s)")
+                    b.update(k - done.get(i, 0))
+                    done[i] = k
+
+            try:
+                return run(on_progress=follow, **job)
+            except RunFailed as e:
+                with lock:
+                    _say(f"  [{i}/{len(jobs)}] {name}: FAILED {e}")
+                    failures.append(str(e))
+                return None
+
+        with ThreadPoolExecutor(2) as pool:
+            results = list(pool.map(one, range(1, len(jobs) + 1), jobs))
+    if failures:
+        raise RuntimeError(f"{len(failures)} system run(s) failed, nothing written: " + "; ".join(failures))
+    f = results.pop(5)
+    out = figures(results, f)
+    print(table(out), flush=True)
+    return out

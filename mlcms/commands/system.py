@@ -1,0 +1,122 @@
+"""``mlcms system --packets N``: the whole loop on the simulated designs (docs/system.md).
+
+Runs the cocotb system bench (``sim/system/system_bench.py``: both FPGA
+designs, two crystals at +-50 ppm, the radio both ways, the driver over the
+UART, the controller over SPI) for N control periods, every DAC word, uplink
+position and counter held to the host models; prints the loop and DAC
+delays beside the thesis' figures and writes, in ``--out``, ``system.json``
+(the keys of ``build/bench/system.json`` for this one run), ``run.json``
+(the bench's own figures) and ``system_delays.png``.
+"""
+
+import json
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+from contract.checks import check_choice, check_int, check_real
+
+from .. import BUILD
+from ..bench.system import RATES
+from ..cli import UsageError, check_folder
+
+
+def add_arguments(p):
+    p.add_argument("--packets", type=int, default=100,
+                   help="control periods (SPI frames) to send (default 100); the simulation runs about "
+                        "0.35 s per frame on this 2-core machine, busy, after the design is built "
+                        "(a first build of a bit rate compiles it: 55-75 s)")
+    p.add_argument("--rate", type=int, default=1_280_000,
+                   help="bit/s: 768000, 1024000, 1280000 (default) or 1536000 (the thesis' rates)")
+    p.add_argument("--mode", choices=("sync", "free"), default="sync",
+                   help="sync: one packet per SPI frame, START at chip select (default); free: the ground "
+                        "transmitter back to back with the latest SPI payload")
+    p.add_argument("--ber", type=float, default=0.0, help="bit error ratio of both radio links, 0..0.5")
+    p.add_argument("--seed", type=int, default=1, help="seed of the channels' errors, a non-negative integer")
+    p.add_argument("--json", action="store_true", help="print the figures as one JSON object, nothing else")
+    p.add_argument("--out", default=str(BUILD / "system"),
+                   help="folder for system.json, run.json and system_delays.png (default build/system)")
+
+
+def check(args):
+    """Every argument, before any work (one line on stderr, exit 2)."""
+    for flag, test in (
+        ("--packets", lambda: check_int(args.packets, "Packet count", minimum=1)),
+        ("--rate", lambda: check_choice(args.rate, "Bit rate", RATES)),
+        ("--ber", lambda: check_real(args.ber, "BER", minimum=0, maximum=0.5)),
+        ("--seed", lambda: check_int(args.seed, "Seed", minimum=0)),
+    ):
+        try:
+            test()
+        except (TypeError, ValueError) as e:
+            raise UsageError(f"argument {flag}: {e}") from None
+    check_folder(args.out)
+    try:
+        from .. import toolchain
+
+        toolchain.simulator()
+    except Exception as e:  # SimulatorMissing, or a bad SIM value
+        raise UsageError(f"the system bench needs a simulator: {e}") from None
+
+
+def _details(r):
+    g, p = r["ground_counters"], r["platform_counters"]
+    rows = [
+        ("run", f"{r['bit_rate'] / 1e6:.3f} Mbit/s, {r['mode']}, {r['frames']} frames at "
+                f"{r['control_hz'] / 1e3:g} kHz, BER {r['ber']:g}, crystals {r['ppm'][0]:+g}/{r['ppm'][1]:+g} ppm"),
+        ("downlink", f"{r['down_taken']} packets taken by the platform ({p['corrected']} corrected; "
+                     f"{p['ecc'] + p['code'] + p['crc']} dropped decodes)"),
+        ("uplink", f"{r['up_taken']} packets taken by the ground ({g['corrected']} corrected; "
+                   f"{g['ecc'] + g['code'] + g['crc']} dropped decodes)"),
+        ("answered", f"{r['answered']} frames whose answer was read at the ground port"),
+        ("bit errors injected", f"{r['errors_injected'][0]} down, {r['errors_injected'][1]} up"),
+    ]
+    w = max(len(k) for k, _ in rows)
+    return "\n".join(f"  {k:<{w}}  {v}" for k, v in rows)
+
+
+def run(args):
+    from ..bench import system as bench
+    from ..plots import save
+    from ..plots.system import delays
+    from ..progress import bar
+
+    print(f"mlcms system: {args.rate / 1e6:.3f} Mbit/s, {args.mode}, {args.packets} frames: the design is "
+          f"emitted and built first (compiled once per bit rate, then cached in build/sim/), then "
+          f"simulated", file=sys.stderr, flush=True)
+    names = {"emit": "emitting the Verilog", "compile": "building (cached per design)",
+             "configure": "configuring over the UART", "simulate": "simulating", "done": "checking"}
+    with bar(args.packets, "system", unit="frame") as b:
+        def follow(phase, k):
+            b.set_postfix_str(names[phase], refresh=False)
+            b.update(k - b.n)
+        try:
+            r = bench.run(args.rate, args.mode, args.packets, ber=args.ber, seed=args.seed, on_progress=follow)
+        except bench.RunFailed as e:
+            failed = e
+        else:
+            failed = None
+    if failed is not None:                      # after the bar has cleared its line
+        print(f"mlcms system: error: the system bench's checks failed: {failed}", file=sys.stderr, flush=True)
+        return 1
+    fig = bench.figures([r])
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".system-", dir=out))
+    try:
+        (tmp / "system.json").write_text(json.dumps(fig, indent=2, sort_keys=True) + "\n")
+        (tmp / "run.json").write_text(json.dumps(r, indent=2, sort_keys=True) + "\n")
+        save(delays(fig), tmp / "system_delays.png")
+        for p in tmp.iterdir():
+            shutil.move(str(p), out / p.name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    if args.json:
+        print(json.dumps({**fig, "run": r}, sort_keys=True))
+    else:
+        print("== mlcms system: controller -> ground -> radio -> platform -> radio -> ground ==")
+        print(bench.table(fig))
+        print(_details(r))
+        print(f"  -> {out}/ (system.json, run.json, system_delays.png)")
+    return 0

@@ -1,0 +1,93 @@
+"""``mlcms system``: bad input is one line on stderr and exit 2 before any
+work; a run prints pure JSON with ``--json`` and writes the bench's keys
+(docs/system.md)."""
+
+import json
+
+import pytest
+
+from mlcms import cli
+
+BIT_RATE = 1_280_000
+#: The keys of build/bench/system.json (issue 12), and the run's own figures.
+KEYS = {"loop_delay_us", "jitter_us", "dac_delay_us", "watchdog_us_max", "packets", "packets_lost",
+        "undetected", "garbage_enables"}
+
+
+def run(capsys, argv):
+    with pytest.raises(SystemExit) as e:
+        cli.main(argv)
+    out, err = capsys.readouterr()
+    return e.value.code, out, err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--packets", "0"], "argument --packets: Packet count must be a positive integer, not 0"),
+    (["--packets", "-3"], "argument --packets: Packet count must be a positive integer, not -3"),
+    (["--packets", "2.5"], "argument --packets: invalid int value: '2.5'"),
+    (["--rate", "1000000"],
+     "argument --rate: Bit rate must be one of 768000, 1024000, 1280000, 1536000, not 1000000"),
+    (["--ber", "0.6"], "argument --ber: BER must be a number in 0..0.5, not 0.6"),
+    (["--ber=-1e-3"], "argument --ber: BER must be a number in 0..0.5, not -0.001"),
+    (["--ber", "nan"], "argument --ber: BER must be a number in 0..0.5, not nan"),
+    (["--mode", "async"], "argument --mode: invalid choice: 'async' (choose from 'sync', 'free')"),
+    (["--seed", "-1"], "argument --seed: Seed must be a non-negative integer, not -1"),
+])
+def test_bad_argument_is_one_line_on_stderr_exit_2(capsys, tmp_path, argv, message):
+    code, out, err = run(capsys, ["system", "--out", str(tmp_path / "o"), *argv])
+    assert (code, out, err) == (2, "", f"mlcms system: error: {message}\n")
+    assert not (tmp_path / "o").exists()
+
+
+def test_out_that_is_a_file_is_refused_before_any_work(capsys, tmp_path):
+    f = tmp_path / "a_file"
+    f.write_text("keep me")
+    code, out, err = run(capsys, ["system", "--packets", "5", "--out", str(f)])
+    assert (code, out) == (2, "")
+    assert err == f"mlcms system: error: --out {str(f)!r} is a file, not a folder\n"
+    assert f.read_text() == "keep me"
+
+
+def test_a_failed_run_is_one_line_exit_1_and_writes_nothing(capsys, tmp_path, monkeypatch):
+    from mlcms.bench import system as bench
+
+    def fails(*args, **kwargs):
+        raise bench.RunFailed("1280000 bit/s sync: system: 3 DAC updates no host model explains")
+
+    monkeypatch.setattr(bench, "run", fails)
+    out_dir = tmp_path / "o"
+    out_dir.mkdir()
+    (out_dir / "system.json").write_text("earlier")
+    assert cli.main(["system", "--packets", "5", "--json", "--out", str(out_dir)]) == 1
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err.splitlines()[-1] == ("mlcms system: error: the system bench's checks failed: "
+                                    "1280000 bit/s sync: system: 3 DAC updates no host model explains")
+    assert [p.name for p in out_dir.iterdir()] == ["system.json"]
+    assert (out_dir / "system.json").read_text() == "earlier"
+
+
+@pytest.mark.xdist_group("system")
+def test_json_run_prints_only_json_with_the_bench_keys(capsys, tmp_path):
+    """12 frames at 1.28 Mbit/s, synchronised (the build of tests/system/test_system.py)."""
+    out_dir = tmp_path / "o"
+    assert cli.main(["system", "--packets", "12", "--json", "--out", str(out_dir)]) == 0
+    out, err = capsys.readouterr()
+    r = json.loads(out)                       # all of stdout is one JSON value
+    assert set(r) == KEYS | {"run"}
+    rate = str(BIT_RATE)
+    for key in ("loop_delay_us", "dac_delay_us"):
+        assert set(r[key]) == {"sync"} and set(r[key]["sync"]) == {rate}
+        assert set(r[key]["sync"][rate]) == {"mean", "min", "max"}
+    loop, run_ = r["loop_delay_us"]["sync"][rate], r["run"]
+    assert r["jitter_us"]["sync"][rate] == loop["max"] - loop["min"]
+    assert r["packets"] == run_["frames"] == 12
+    # one packet per frame: a frame is lost when its packet is not taken
+    assert r["packets_lost"] == 12 - run_["down_taken"]
+    assert r["undetected"] == r["garbage_enables"] == 0
+    # the loop's floor: two packets' 107 bits after START on the air
+    assert loop["min"] >= 2 * 107 * 1e6 / BIT_RATE
+    assert "frame" in err                     # the progress bar
+    assert json.loads((out_dir / "system.json").read_text()) == {k: r[k] for k in KEYS}
+    assert json.loads((out_dir / "run.json").read_text()) == run_
+    assert (out_dir / "system_delays.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
