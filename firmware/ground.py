@@ -17,7 +17,9 @@
   is counted and never sent half-written.
 - Or from the PC: ``send`` in the register map sends one packet with the
   downlink registers, ``tx_free`` sends back to back; ``source`` chooses
-  the payload (SPI frame or registers).
+  the payload (SPI frame or registers). Free-running from the SPI frame,
+  every packet carries the newest complete frame's payload, for
+  :data:`FRAME_HOLD` (1 ms) after it; later, with the enables cleared.
 - The newest valid uplink payload, its age in clock cycles and the link
   counters are readable over the UART and in every SPI frame; no valid
   uplink for ``uplink_timeout`` cycles raises ``uplink_lost``.
@@ -29,7 +31,7 @@ from amaranth import Cat, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from contract.checks import check_bool, check_int
+from contract.checks import check_bool, check_int, check_real
 from contract.payload import MOTORS
 from hdl.cpt.cores import selector_parameters
 from hdl.cpt.selector import PrimarySelector
@@ -42,6 +44,11 @@ from .payload import UplinkLayout
 from .signatures import PrimarySignature, RadioSignature, SPISignature
 
 __all__ = ["GroundDesign"]
+
+#: Free-running with the SPI frame's payload: a frame's payload goes out in
+#: every packet, its enables kept, for this long after its last bit (s); then
+#: with every enable cleared (the controller has stopped).
+FRAME_HOLD = 1e-3
 
 UARTSignature = wiring.Signature({"tx": Out(1), "rx": In(1)})
 
@@ -61,6 +68,10 @@ class GroundDesign(wiring.Component):
         iCEBreaker's UP5K is too small for it next to the rest
         (``constraints/icebreaker.toml``): the register map then reads its
         state as zero and ignores positions.
+    selector_times : (float, float), s
+        The selector's dead time and relay time (its mode lead): 30 ms and
+        5 ms as shipped; shorter only for a time-compressed simulation
+        (``sim/system/cpt_bench.py``).
 
     Attributes
     ----------
@@ -71,12 +82,20 @@ class GroundDesign(wiring.Component):
         0: uplink alive; 1: a packet is on the line.
     """
 
-    def __init__(self, *, clk_hz, bit_rate=1_280_000, baud=3_000_000, selector=True):
+    def __init__(self, *, clk_hz, bit_rate=1_280_000, baud=3_000_000, selector=True,
+                 selector_times=(30e-3, 5e-3)):
         self.clk_hz = check_int(clk_hz, "Clock frequency", minimum=1)
         self.bit_rate = check_int(bit_rate, "Bit rate", minimum=1)
         self.baud = check_int(baud, "Baud rate", minimum=1)
         self.selector = check_bool(selector, "Selector")
-        self._selector = selector_parameters(clk_hz)
+        if not isinstance(selector_times, tuple) or len(selector_times) != 2:
+            raise TypeError(f"Selector times must be a tuple (dead time, relay time), "
+                            f"not {selector_times!r}")
+        dead_time = check_real(selector_times[0], "Dead time", minimum=0, above=True)
+        relay_time = check_real(selector_times[1], "Relay time", minimum=0, above=True)
+        self._selector = selector_parameters(clk_hz, dead_time=dead_time, relay_time=relay_time)
+        if selector:
+            PrimarySelector(**self._selector)    # its checks (cycles) at construction, not elaboration
         members = {
             "radio": Out(RadioSignature),
             "spi": Out(SPISignature),
@@ -91,7 +110,7 @@ class GroundDesign(wiring.Component):
         m = Module()
         m.submodules.tx = tx = Transmitter(clk_hz=self.clk_hz, bit_rate=self.bit_rate, mode="triggered")
         m.submodules.rx = rx = Receiver(clk_hz=self.clk_hz, bit_rate=self.bit_rate)
-        m.submodules.spi = spi = SpiFrame()
+        m.submodules.spi = spi = SpiFrame(hold_cycles=round(FRAME_HOLD * self.clk_hz))
         m.submodules.regs = regs = RegisterFile(clk_hz=self.clk_hz, baud=self.baud)
 
         # pins
@@ -109,6 +128,7 @@ class GroundDesign(wiring.Component):
             tx.trigger.eq(spi.trigger | regs.send | (config.tx_free & ~tx.busy)),
             tx.data.payload.eq(Mux(config.source, downlink_payload(regs), spi.data.payload)),
             spi.data.ready.eq(tx.data.ready & ~config.source),
+            spi.free.eq(config.tx_free),
         ]
 
         # uplink: the newest valid payload (the receiver holds it), its age

@@ -1,0 +1,349 @@
+"""cocotb bench: the CPT levels together, the long-stroke scenario through both designs.
+
+::
+
+    scenario trajectory (host/cpt/scenario.py) --Driver.selector_position--> UART
+        -> ground design: register map -> PrimarySelector -> cpt_primary enable*, mode*
+                                                                   |  (pins, recorded)
+    host bus model (LiveBus, sim/system/cpt_bus.py) <-- primary in use, coupling map
+        |  V_bus  (one step per real 50 us sample, compressed)      ^ secondary short
+        v                                                           |
+    AD7476A model -> platform design: ADC interface -> BufferController -> cpt_switch__short
+
+The thesis' long-stroke move (ch. 7.5.3, ``docs/cpt.md``) lasts 2 s with a
+30 ms dead time; the system simulates about 0.5 ms per wall second, so the
+run is compressed ``compression`` (S) times: the trajectory, the selector's
+dead time and relay time (the build's ``selector_times``), and the bus
+capacitor and step (``C / S``, ``dt / S``: the same voltages,
+``sim/system/cpt_bus.py``). The platform's buffer controller runs as
+shipped (10 us holds, 1 ms ADC watchdog) with a conversion every
+``adc_sample_period`` cycles of the build. The manipulator's loads are the
+scenario's (not sent over the link here). The driver writes positions back
+to back over the simulated UART as the platform moves.
+
+Checks, against the host-only scenario (:func:`host.cpt.scenario.run`, run
+here at its defaults) with times scaled back to real time:
+
+- the primaries switched on and the times their enables fall and rise;
+  a fall may lag the host's by the age of the position the selector holds
+  (a write's sample time to its completion, plus the gap between writes),
+  and lead it by at most one host sample; a rise is a dead time after the fall;
+- at most one enable high at any time (every change of every enable pin is
+  recorded, so every cycle is covered);
+- the bus minimum within ``v_tolerance`` of the host's; the bus never below
+  ``v_limit`` (53.1 V);
+- the driver reads back the dead time the build has (30 ms / S in cycles).
+
+Parameters (:func:`sim.harness.params`): ``clk_hz``, ``compression``,
+``selector_times`` (the build's, s), ``adc_sample_period`` (the build's,
+cycles), ``v_tolerance`` (V), ``progress`` (a file: a line per 5 % of the
+run), ``result`` (a JSON file for the figures).
+"""
+
+import json
+import time
+
+import cocotb
+import numpy as np
+from cocotb.task import bridge
+from cocotb.triggers import First, ReadOnly, Timer
+from cocotb.utils import get_sim_time
+
+from host.cpt.buffer import BufferController
+from host.cpt.scenario import Scenario, default_receiver, run
+from host.cpt.selector import position_code
+from host.driver import Driver
+from sim.driver.transport import CocotbTransport
+from sim.harness import Bench, params
+from sim.motion.spi_devices import AD7476A
+from sim.system.cpt_bus import LiveBus, ScenarioPlant
+
+P = params()
+CLK_HZ = int(P.get("clk_hz", 24_756_000))
+S = float(P.get("compression", 100.0))
+DEAD_TIME, RELAY_TIME = (float(v) for v in P.get("selector_times", (30e-3 / S, 5e-3 / S)))
+ADC_PERIOD = int(P.get("adc_sample_period", 248))
+#: The UART's rate (the build's): it is the one time base the run cannot compress.
+BAUD = int(P.get("baud", 3_000_000))
+V_TOLERANCE = float(P.get("v_tolerance", 0.5))
+#: Stop the run at this real time, s (the whole scenario by default).
+UNTIL = P.get("until_s")
+COILS = 6
+PERIOD_PS = 2 * int(round(1e12 / CLK_HZ / 2))
+#: The ADC transfer the buffer controller assumes (12 bits, 2.5 V, 1/30), its defaults as shipped.
+ADC = BufferController()
+
+
+class Pins:
+    def __init__(self, **handles):
+        self.__dict__.update(handles)
+
+
+def figures(dut, **values):
+    dut._log.info("FIGURES " + json.dumps(values, sort_keys=True))
+
+
+class Levels:
+    """The DUT, the host scenario, the live bus, the ADC and the records."""
+
+    def __init__(self, dut):
+        self.dut = dut
+        self.scenario = s = Scenario()
+        self.receiver = default_receiver(s)
+        self.host = run(s, self.receiver)
+        self.plant = ScenarioPlant(self.host)
+        self.bus = LiveBus(self.receiver, s.capacitance, s.dt, s.v_start, S)
+        self.step_ps = round(s.dt / S * 1e12)
+        self.samples = self.plant.n if UNTIL is None else min(self.plant.n, int(round(UNTIL / s.dt)))
+        self.duration = self.samples * s.dt
+        dut.ground__radio__rx.value = 0
+        dut.platform__radio__rx.value = 0
+        for i in range(3):
+            for pin in ("a", "b", "index"):
+                getattr(dut, f"platform__encoder{i}__{pin}").value = 0
+        dut.ground__spi__cs_n.value = 1
+        dut.ground__spi__sclk.value = 0
+        dut.ground__spi__copi.value = 0
+        self.transport = CocotbTransport(dut.ground__uart__rx, dut.ground__uart__tx, baud=BAUD)
+        self.adc = AD7476A(Pins(cs_n=dut.platform__adc__cs_n, sclk=dut.platform__adc__sclk,
+                                sdata=dut.platform__adc__sdata), self.code)
+        self.enable = [getattr(dut, f"ground__cpt_primary__enable{i}") for i in range(COILS)]
+        self.mode = [getattr(dut, f"ground__cpt_primary__mode{i}") for i in range(COILS)]
+        self.short = dut.platform__cpt_switch__short
+        self.events = []        # (time ps, enable mask, mode mask, short) at every change
+        self.overlaps = []      # times with two enables high
+        self.codes = []
+
+    def code(self):
+        c = ADC.code(self.bus.v)
+        self.codes.append(c)
+        return c, 0
+
+    def real(self, t_ps):
+        """Real (uncompressed) time, s, of simulator time ``t_ps``."""
+        return (t_ps - self.t0) * 1e-12 * S
+
+    async def start(self):
+        dut = self.dut
+        self.gb = Bench(dut, clk="clk_ground", rst="rst_ground", period_ps=PERIOD_PS)
+        self.pb = Bench(dut, clk="clk_platform", rst="rst_platform", period_ps=PERIOD_PS + 2)
+        cocotb.start_soon(self.pb.start())
+        await self.gb.start()
+        # the scenario's t = 0: the ground design (its selector) out of reset
+        self.t0 = self.gb.t0
+        cocotb.start_soon(self.watch())
+
+    def masks(self):
+        en = sum(int(h.value) << i for i, h in enumerate(self.enable))
+        mode = sum(int(h.value) << i for i, h in enumerate(self.mode))
+        return en, mode, int(self.short.value)
+
+    async def watch(self):
+        """Every change of an enable, mode or short pin, read once settled."""
+        pins = self.enable + self.mode + [self.short]
+        await ReadOnly()
+        self.events.append((get_sim_time("ps"), *self.masks()))
+        await Timer(1, unit="ps")
+        while True:
+            await First(*[p.value_change for p in pins])
+            await ReadOnly()
+            t = get_sim_time("ps")
+            en, mode, short = self.masks()
+            self.events.append((t, en, mode, short))
+            if en & (en - 1):
+                self.overlaps.append(t)
+            await Timer(1, unit="ps")
+
+    async def integrate(self):
+        """The bus, one real sample per step: primary and short from the pins."""
+        progress = open(P["progress"], "a", buffering=1) if P.get("progress") else None
+        plant, bus = self.plant, self.bus
+        tick = max(1, self.samples // 20)
+        for i in range(self.samples):
+            wait = self.t0 + i * self.step_ps + 1 - get_sim_time("ps")
+            if wait > 0:
+                await Timer(wait, unit="ps")
+            en = sum(int(h.value) << c for c, h in enumerate(self.enable))
+            active = en.bit_length() - 1 if en else -1
+            k = plant.coupling(i, active) if active >= 0 else 0.0
+            bus.step(active, k, int(self.short.value), plant.load(i))
+            if progress is not None and i % tick == 0:
+                progress.write(f"{i} {self.samples}\n")
+        if progress is not None:
+            progress.write(f"{self.samples} {self.samples}\n")
+            progress.close()
+
+
+def transitions(times, active):
+    """``(time, from, to)`` at each change of the primary in use (-1: none)."""
+    out = []
+    for t, a, b in zip(times[1:], active[:-1], active[1:]):
+        if a != b:
+            out.append((float(t), int(a), int(b)))
+    return out
+
+
+def dead_windows(active, v):
+    """``(v at the start, minimum)`` over each stretch with no primary after one was on."""
+    out = []
+    a = np.asarray(active)
+    off = np.nonzero((a[:-1] >= 0) & (a[1:] < 0))[0]
+    for i in off:
+        on = np.nonzero(a[i + 1:] >= 0)[0]
+        j = i + 1 + (on[0] if len(on) else len(a) - i - 2)
+        out.append((float(v[i]), float(np.min(v[i:j + 1]))))
+    return out
+
+
+def analyse(lv, writes, config):
+    s, host = lv.scenario, lv.host
+    dt = s.dt
+    dead_cycles = int(round(DEAD_TIME * CLK_HZ))
+    # --- the primaries, from the recorded pins (real time, s)
+    ev = lv.events
+    pin_changes = []
+    prev = ev[0][1]
+    for t, en, _, _ in ev[1:]:
+        if en != prev:
+            a = prev.bit_length() - 1 if prev else -1
+            b = en.bit_length() - 1 if en else -1
+            pin_changes.append((lv.real(t), a, b))
+            prev = en
+    # the host's: the primary of sample i is on from its start, i dt
+    n = lv.samples
+    host_v, host_active = host.bus.v[:n], host.bus.active[:n]
+    host_changes = transitions(host.bus.t[:n] - dt, host_active)
+    assert [(a, b) for _, a, b in pin_changes] == [(a, b) for _, a, b in host_changes], \
+        f"primaries switched {pin_changes}, host scenario {host_changes}"
+    # --- how old the selector's position can be: each write samples the
+    # trajectory at its start and takes effect at its end
+    w = np.array(writes)                     # (t sampled, t done) real s, code
+    age = float(np.max(w[1:, 1] - w[:-1, 0]))        # a write's sample to the next one's end
+    lag_bound = age + 2 * dt
+    handovers = []
+    for (tb, a, b), (th, _, _) in zip(pin_changes, host_changes):
+        kind = "off" if b < 0 else "on"
+        delta = tb - th
+        handovers.append({"kind": kind, "from": a, "to": b, "host_s": th, "bench_s": tb,
+                          "delta_ms": delta * 1e3})
+    for h_prev, h in zip(handovers, handovers[1:]):
+        if h["kind"] == "off":
+            assert -2 * dt <= h["delta_ms"] * 1e-3 <= lag_bound, \
+                f"hand-over off at {h['bench_s']:.5f} s, host {h['host_s']:.5f} s (lag bound {lag_bound * 1e3:.2f} ms)"
+        else:
+            gap = h["bench_s"] - h_prev["bench_s"]
+            assert abs(gap - s.dead_time) <= 2 * S / CLK_HZ + 1e-9, \
+                f"primary {h['to']} on {gap * 1e3:.4f} ms after the last off, dead time {s.dead_time * 1e3} ms"
+            h["dead_time_ms"] = gap * 1e3
+    # --- the relays: a coil's mode leads its enable rising and lags it falling by the relay time
+    relay = []
+    cycle = PERIOD_PS * 1e-12 * S                     # one ground cycle in real time
+    for k in range(1, len(ev)):
+        t, en, _, _ = ev[k]
+        en0 = ev[k - 1][1]
+        if en == en0:
+            continue
+        rising = en & ~en0
+        bit = rising or (en0 & ~en)
+        if rising:                                    # the mode has been high since ev[j]
+            j = k
+            while j > 0 and ev[j - 1][2] & bit:
+                j -= 1
+            lead = lv.real(t) - lv.real(ev[j][0])
+        else:                                         # and goes low at ev[j]
+            j = k
+            while j < len(ev) and ev[j][2] & bit:
+                j += 1
+            assert j < len(ev), f"mode {bit:#x} still high at the end of the run"
+            lead = lv.real(ev[j][0]) - lv.real(t)
+        relay.append(lead * 1e3)
+        assert abs(lead - RELAY_TIME * S) <= 2 * cycle, \
+            f"coil mask {bit:#x}: mode {'leads' if rising else 'lags'} its enable by " \
+            f"{lead * 1e3:.4f} ms, relay time {RELAY_TIME * S * 1e3} ms"
+    first = handovers[0]
+    assert first["kind"] == "on" and abs(first["delta_ms"]) <= 2 * dt * 1e3, first
+    # --- the bus
+    v = np.array(lv.bus.trace["v"])
+    act = np.array(lv.bus.trace["active"])
+    drops = dead_windows(act, v)
+    host_drops = dead_windows(host_active, host_v)
+    v_min, host_min = float(v.min()), float(host_v.min())
+    assert not lv.overlaps, f"two primaries enabled at once at {lv.overlaps[:5]} ps"
+    assert v_min >= s.v_limit, f"bus at {v_min:.3f} V, below the {s.v_limit} V limit"
+    assert abs(v_min - host_min) <= V_TOLERANCE, \
+        f"bus minimum {v_min:.3f} V, host scenario {host_min:.3f} V (tolerance {V_TOLERANCE} V)"
+    assert config["dead_time"] == dead_cycles, (config, dead_cycles)
+    assert not lv.adc.errors, lv.adc.errors[:3]
+    # what the minimum may be from the two known differences alone: the hysteresis
+    # phase (a hand-over may start anywhere in the band) and the lag (the dead
+    # window shifted by up to lag_bound, through the scenario's loads)
+    loads = lv.plant.loads
+    window = int(round(s.dead_time / dt))
+    span = []
+    for i0, _ in host.dead_windows:
+        if i0 + window > n:
+            continue
+        shifts = range(i0 - 2, min(n - window, i0 + int(np.ceil(lag_bound / dt))) + 1)
+        e = [float(np.sum(loads[j:j + window]) * dt) for j in shifts]
+        span.append((float(np.sqrt(s.v_low ** 2 - 2 * max(e) / s.capacitance)),
+                     float(np.sqrt(s.v_high ** 2 - 2 * min(e) / s.capacitance))))
+    short = np.array(lv.bus.trace["short"], int)
+    runs = np.diff(np.nonzero(np.diff(short))[0]) * dt
+    energy = [0.5 * s.capacitance * (a * a - b * b) for a, b in drops]
+    host_energy = [0.5 * s.capacitance * (a * a - b * b) for a, b in host_drops]
+    return {
+        "handovers": handovers,
+        "relay_lead_ms": relay,
+        "position_age_max_ms": age * 1e3,
+        "lag_bound_ms": lag_bound * 1e3,
+        "writes": len(writes),
+        "write_interval_ms": {"mean": float(np.mean(np.diff(w[:, 1]))) * 1e3,
+                              "max": float(np.max(np.diff(w[:, 1]))) * 1e3},
+        "min_bus_v": v_min, "host_min_bus_v": host_min,
+        "handover_min_range_v": span,
+        "handover_drops_v": [(round(a, 3), round(b, 3)) for a, b in drops],
+        "host_handover_drops_v": [(round(a, 3), round(b, 3)) for a, b in host_drops],
+        "deadtime_energy_j": energy, "host_deadtime_energy_j": host_energy,
+        "overlaps": len(lv.overlaps), "pin_events": len(ev),
+        "switch_changes": int(np.count_nonzero(np.diff(short))),
+        "host_switch_changes": int(np.count_nonzero(np.diff(host.bus.short.astype(int)))),
+        "shortest_switch_interval_ms": float(runs.min()) * 1e3 if len(runs) else None,
+        "conversions": len(lv.codes),
+        "dead_time_cycles": config["dead_time"],
+    }
+
+
+@cocotb.test()
+async def levels(dut):
+    """The long-stroke scenario, compressed: every check of :func:`analyse`, figures to ``result``."""
+    wall = time.monotonic()
+    lv = Levels(dut)
+    await lv.start()
+    duration = lv.duration
+
+    def move(transport):
+        """The driver, as a PC would: the platform position, written as it moves."""
+        d = Driver(transport)
+        config = d.config()
+        writes = []
+        while True:
+            t = lv.real(transport.clock() * 1e12)
+            if t >= duration:
+                break
+            d.selector_position(position_code(lv.plant.position(t), lv.scenario.lsb), 0)
+            writes.append((t, lv.real(transport.clock() * 1e12)))
+        return config, writes
+
+    integrate = cocotb.start_soon(lv.integrate())
+    config, writes = await bridge(move)(lv.transport)
+    await integrate
+    r = analyse(lv, writes, config)
+    result = {"compression": S, "clk_hz": CLK_HZ, "selector_times_s": [DEAD_TIME, RELAY_TIME],
+              "adc_sample_period": ADC_PERIOD, "baud": BAUD, "adc_sample_real_us": ADC_PERIOD / CLK_HZ * S * 1e6,
+              "duration_s": duration, "sim_ms": (get_sim_time("ps") - lv.t0) * 1e-9,
+              "v_tolerance": V_TOLERANCE, "v_limit": lv.scenario.v_limit,
+              "wall_s": time.monotonic() - wall, **r}
+    figures(dut, **result)
+    if P.get("result"):
+        with open(P["result"], "w") as fh:
+            json.dump(result, fh, indent=1, sort_keys=True)
