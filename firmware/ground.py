@@ -32,6 +32,7 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from contract.checks import check_bool, check_int, check_real
+from contract.cpt import check_selector_parameters
 from contract.payload import MOTORS
 from hdl.cpt.cores import selector_parameters
 from hdl.cpt.selector import PrimarySelector
@@ -95,7 +96,9 @@ class GroundDesign(wiring.Component):
         relay_time = check_real(selector_times[1], "Relay time", minimum=0, above=True)
         self._selector = selector_parameters(clk_hz, dead_time=dead_time, relay_time=relay_time)
         if selector:
-            PrimarySelector(**self._selector)    # its checks (cycles) at construction, not elaboration
+            # the selector's checks (in cycles) at construction, not at elaboration
+            sp = self._selector
+            check_selector_parameters(sp["layout"], sp["dead_zone"], sp["dead_time"], sp["mode_lead"], 20)
         members = {
             "radio": Out(RadioSignature),
             "spi": Out(SPISignature),

@@ -43,6 +43,12 @@ class SpiFrame(wiring.Component):
     ``slow`` when the latch finds it still being clocked in, ``cut_short``
     when ``CS_n`` rises before its 64th bit and before its latch.
 
+    Free-running (``free`` high: the transmitter sends back to back, not one
+    packet per frame), every latch gets the newest complete frame's payload
+    as it is, while that frame's 64th bit is at most ``hold_cycles`` old;
+    older (the controller has stopped), the substitute of it. A frame never
+    counts as ``slow`` then. Change ``free`` between frames.
+
     ``CS_n``, ``SCLK`` and ``MOSI`` are asynchronous, each through a
     2-stage :class:`~amaranth.lib.cdc.FFSynchronizer`: SCLK up to
     ``f_clk / 4`` (``docs/spi-frame.md`` has the timing).
@@ -52,6 +58,9 @@ class SpiFrame(wiring.Component):
     counter_width : int, bits
         Width of ``frames``, ``slow`` and ``cut_short`` (at least 8: the
         status word carries their low 8 bits).
+    hold_cycles : int, cycles
+        Free-running: how long a frame's payload is sent with its enables
+        (default 24 756: 1 ms at the thesis' 24.756 MHz).
 
     Attributes
     ----------
@@ -59,6 +68,8 @@ class SpiFrame(wiring.Component):
         The SPI pins, asynchronous.
     miso : Out(1)
         Registered; driven also while ``cs_n`` is high.
+    free : In(1)
+        The transmitter runs free (back to back).
     trigger : Out(1)
         High for one cycle as a frame starts (the second cycle after the one
         in which ``cs_n`` falls).
@@ -74,11 +85,12 @@ class SpiFrame(wiring.Component):
         frames ended before their 64th bit (all wrap).
     """
 
-    def __init__(self, *, counter_width=16):
+    def __init__(self, *, counter_width=16, hold_cycles=24_756):
         self.counter_width = check_int(counter_width, "Counter width", minimum=8, maximum=64)
+        self.hold_cycles = check_int(hold_cycles, "Hold time", minimum=1, maximum=(1 << 32) - 1)
         super().__init__({
             "cs_n": In(1), "sclk": In(1), "mosi": In(1), "miso": Out(1),
-            "trigger": Out(1),
+            "free": In(1), "trigger": Out(1),
             "data": Out(stream.Signature(DOWNLINK_BITS, always_valid=True)),
             "uplink": In(PacketSignature),
             "link_status": In(LINK_STATUS_BITS),
@@ -139,14 +151,29 @@ class SpiFrame(wiring.Component):
         sent = Signal(DOWNLINK_BITS)
         offer = Signal(DOWNLINK_BITS)
         new = armed & complete
+        done = bit & (count == DOWNLINK_BITS - 1)     # a frame's 64th bit
         m.d.comb += self.data.payload.eq(offer)
-        after = Mux(latch & new, rx, sent) & ~SUBSTITUTE_CLEARS
-        with m.If(latch & new):
-            m.d.sync += sent.eq(rx)
-        with m.If(fall | latch):
-            m.d.sync += offer.eq(after)
-        with m.Elif(bit & armed & (count == DOWNLINK_BITS - 1)):
-            m.d.sync += offer.eq(shifted)
+        # cycles since the newest frame's 64th bit (saturating at the hold time)
+        hold = self.hold_cycles
+        since = Signal(range(hold + 1), init=hold)
+        with m.If(done):
+            m.d.sync += since.eq(0)
+        with m.Elif(since != hold):
+            m.d.sync += since.eq(since + 1)
+        with m.If(self.free):
+            # the newest complete frame, until it is stale
+            with m.If(done):
+                m.d.sync += [sent.eq(shifted), offer.eq(shifted)]
+            with m.Elif(since == hold - 1):
+                m.d.sync += offer.eq(sent & ~SUBSTITUTE_CLEARS)
+        with m.Else():
+            after = Mux(latch & new, rx, sent) & ~SUBSTITUTE_CLEARS
+            with m.If(latch & new):
+                m.d.sync += sent.eq(rx)
+            with m.If(fall | latch):
+                m.d.sync += offer.eq(after)
+            with m.Elif(done & armed):
+                m.d.sync += offer.eq(shifted)
         with m.If(fall):
             m.d.sync += armed.eq(1)
         with m.Elif(latch):
@@ -156,7 +183,7 @@ class SpiFrame(wiring.Component):
         m.d.comb += self.trigger.eq(fall)
         with m.If(fall):
             m.d.sync += self.frames.eq(self.frames + 1)
-        with m.If(latch & armed & ~complete & in_frame):
+        with m.If(latch & armed & ~complete & in_frame & ~self.free):
             m.d.sync += self.slow.eq(self.slow + 1)
         with m.If(rise & armed & ~complete):
             m.d.sync += self.cut_short.eq(self.cut_short + 1)

@@ -98,10 +98,14 @@ class SpiFrameModel:
     Parameters
     ----------
     counter_width : int, bits
+    hold_cycles : int, cycles
+        Free-running: a frame's payload is sent as it is while its 64th bit
+        is at most this old, then its substitute.
     """
 
-    def __init__(self, *, counter_width=16):
+    def __init__(self, *, counter_width=16, hold_cycles=24_756):
         self.counter_width = check_int(counter_width, "Counter width", minimum=8, maximum=64)
+        self.hold_cycles = check_int(hold_cycles, "Hold time", minimum=1, maximum=(1 << 32) - 1)
         # synchroniser stages (not reset, as in the gateware)
         self.cs_stages = [1, 1]
         self.sclk_stages = [0, 0]
@@ -114,6 +118,8 @@ class SpiFrameModel:
         self.out = 0
         self.rx, self.count, self.complete, self.armed = 0, 0, False, False
         self.sent = 0
+        self.offer = 0          # the payload offered (a register, as in the gateware)
+        self.since = self.hold_cycles
         self.frames = self.slow = self.cut_short = 0
 
     # -- outputs of the current cycle ------------------------------------
@@ -123,14 +129,15 @@ class SpiFrameModel:
 
     def outputs(self):
         """``dict``: ``trigger``, ``miso``, ``payload``, ``frames``, ``slow``, ``cut_short``."""
-        payload = self.rx if (self.armed and self.complete) else substitute(self.sent)
+        payload = self.offer
         return {"trigger": int(self.cs_d == 1 and self._cs == 0),
                 "miso": self.out >> (FRAME_BITS - 1) & 1, "payload": payload,
                 "frames": self.frames, "slow": self.slow, "cut_short": self.cut_short}
 
-    def step(self, cs_n, sclk, mosi, latch=0, uplink_valid=0, uplink_data=0, link_status=0):
+    def step(self, cs_n, sclk, mosi, latch=0, uplink_valid=0, uplink_data=0, link_status=0, free=0):
         """One cycle: pin levels as sampled by its ending edge, and the
-        synchronous inputs (``latch`` = the transmitter's ``data.ready``)."""
+        synchronous inputs (``latch`` = the transmitter's ``data.ready``,
+        ``free`` = the transmitter runs back to back)."""
         cs, sck, sdi = self._cs, self.sclk_stages[1], self.mosi_stages[1]
         wrap = (1 << self.counter_width) - 1
         fall = self.cs_d == 1 and cs == 0
@@ -141,12 +148,27 @@ class SpiFrameModel:
         slow0, cut0 = self.slow, self.cut_short   # register values of this cycle
 
         # counters and the payload (before the frame state changes)
-        if latch and self.armed and not self.complete and in_frame:
+        if latch and self.armed and not self.complete and in_frame and not free:
             self.slow = (self.slow + 1) & wrap
         if rise and self.armed and not self.complete:
             self.cut_short = (self.cut_short + 1) & wrap
-        if latch and new:
-            self.sent = self.rx
+        done = bit and self.count == DOWNLINK_BITS - 1
+        shifted = ((self.rx << 1) | sdi) & _MASK64
+        if free:
+            # the newest complete frame as it is, until it is stale
+            if done:
+                self.sent = self.offer = shifted
+            elif self.since == self.hold_cycles - 1:
+                self.offer = substitute(self.sent)
+        else:
+            # one frame per packet: this frame's payload if complete, else the substitute
+            if latch and new:
+                self.sent = self.rx
+            if fall or latch:
+                self.offer = substitute(self.sent)
+            elif done and self.armed:
+                self.offer = shifted
+        self.since = 0 if done else min(self.since + 1, self.hold_cycles)
 
         # MISO
         if fall:

@@ -15,6 +15,9 @@ are ports. Each test records every cycle and checks it three ways:
   substitute), the MISO fields (uplink payload, age counted by the bench,
   status) and the counters.
 
+Free-running (``free``), the transmitter is triggered back to back, as in
+the ground design.
+
 Parameters (:func:`sim.harness.params`): ``clk_hz``, ``bit_rate``,
 ``sclk_hz`` (list of rates for the normal frames), ``slow_sclk_hz``.
 """
@@ -47,6 +50,7 @@ class Run:
         self.rows = []          # per cycle: dict of outputs, latch, tx
         self.uplinks = {}       # cycle -> uplink payload (valid in that cycle)
         self.status = {}        # cycle -> link status from that cycle on
+        self.free = {}          # cycle -> free from that cycle on
         self.frames = []        # (master result, payload word)
         self.done = False
 
@@ -55,6 +59,7 @@ class Run:
         dut.uplink__valid.value = 0
         dut.uplink__payload.value = 0
         dut.link_status.value = 0
+        dut.free.value = 0
         self.master = SpiMaster(dut, PERIOD_PS)
         self.bench = Bench(dut, period_ps=PERIOD_PS)
         await self.bench.start()
@@ -93,6 +98,13 @@ class Run:
         self.dut.link_status.value = value
         self.status[c] = value
 
+    async def set_free(self, value):
+        b = self.bench
+        c = b.now_cycle() + 1
+        await b.at_cycle(c)
+        self.dut.free.value = value
+        self.free[c] = value
+
     async def frame(self, payload, sclk_hz, **kw):
         result = await self.master.frame(spec.mosi_word(payload), spec.FRAME_BITS, sclk_hz, **kw)
         self.frames.append((result, payload))
@@ -117,18 +129,24 @@ class Run:
         edges = [t0 + (c + 1) * PERIOD_PS for c in range(n)]
         pins = {p: self.master.sampled(p, edges) for p in ("cs_n", "sclk", "mosi")}
         model = spec.SpiFrameModel()
-        status = 0
+        status = free = 0
+        free_cycles = []
         for c in range(n):
             want = model.outputs()
             got = {k: self.rows[c][k] for k in OUTPUTS}
             assert got == want, f"cycle {c}: gateware {got}, model {want}"
             status = self.status.get(c, status)
+            free = self.free.get(c, free)
+            if free:
+                free_cycles.append(c)
             model.step(pins["cs_n"][c], pins["sclk"][c], pins["mosi"][c],
                        latch=self.rows[c]["latch"], uplink_valid=c in self.uplinks,
-                       uplink_data=self.uplinks.get(c, 0), link_status=status)
+                       uplink_data=self.uplinks.get(c, 0), link_status=status, free=free)
         triggers = [c for c in range(n) if self.rows[c]["trigger"]]
         payloads = [r["payload"] for r in self.rows]
-        trace = tx_model.triggered(CLK_HZ, BIT_RATE, lambda c: payloads[c], triggers, n)
+        # free-running, the transmitter's trigger is high in every cycle (it
+        # starts a packet whenever it is idle)
+        trace = tx_model.triggered(CLK_HZ, BIT_RATE, lambda c: payloads[c], triggers + free_cycles, n)
         latches = [c for c in range(n) if self.rows[c]["latch"]]
         assert latches == list(trace.latch_cycles), (latches, list(trace.latch_cycles))
         line = [r["tx"] for r in self.rows[:n]]
@@ -253,3 +271,38 @@ async def garbage_on_sclk_and_mosi_with_cs_high_is_ignored(dut):
     # no trigger, and no change of anything but MISO, during the garbage
     c_end = run.cycle_of(r["cs_fall"])
     assert all(not run.rows[c]["trigger"] and run.rows[c]["payload"] == 0 for c in range(c_end))
+
+
+@cocotb.test()
+async def free_running_sends_the_newest_frame_until_it_is_stale(dut):
+    """Back to back: every packet carries the newest complete frame as it is
+    (enables kept; a frame being clocked in is not "slow"), until its 64th
+    bit is ``hold_cycles`` (1 ms) old; then its substitute."""
+    rng = random.Random(5)
+    run = Run(dut)
+    await run.start()
+    a = rng_payload(rng) | spec.SUBSTITUTE_CLEARS
+    b = rng_payload(rng) | spec.SUBSTITUTE_CLEARS
+    await run.set_free(1)
+    r_a = await run.frame(a, 6_000_000)
+    await run.bench.at_cycle(run.bench.now_cycle() + 3 * PACKET_CYCLES + 517)
+    r_b = await run.frame(b, 5_300_000)
+    hold = spec.SpiFrameModel().hold_cycles
+    await run.bench.at_cycle(run.cycle_of(r_b["rises"][63]) + hold + 2 * PACKET_CYCLES)
+    await run.set_free(0)
+    triggers, latches, payloads = await run.finish()
+    t_a, t_b = run.cycle_of(r_a["rises"][63]), run.cycle_of(r_b["rises"][63])
+    sent = [(c, payloads[c]) for c in latches]
+    assert len(sent) >= 12, sent
+    for c, p in sent:
+        if c <= t_a + 3:
+            continue                      # before frame A was complete
+        want = a if c <= t_b + 3 else b if c <= t_b + hold else spec.substitute(b)
+        if abs(c - t_b) <= 4 or abs(c - t_b - hold) <= 4:
+            assert p in (want, a, b, spec.substitute(b)), (c, hex(p))
+            continue
+        assert p == want, f"latch at {c}: {p:#x}, expected {want:#x} (A done {t_a}, B done {t_b})"
+    assert any(t_a < c < t_b for c in latches) and any(c > t_b + hold for c in latches)
+    # latches fell while B was being clocked in, none counted slow
+    row = run.rows[-1]
+    assert (row["frames"], row["slow"], row["cut_short"]) == (2, 0, 0)

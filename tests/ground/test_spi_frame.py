@@ -25,6 +25,7 @@ def spi_frame_top(clk_hz=CLK_HZ, bit_rate=BIT_RATE):
 
     class SpiFrameTop(wiring.Component):
         cs_n: In(1, init=1)
+        free: In(1)
         sclk: In(1)
         mosi: In(1)
         miso: Out(1)
@@ -47,7 +48,9 @@ def spi_frame_top(clk_hz=CLK_HZ, bit_rate=BIT_RATE):
             m.d.comb += [
                 spi.cs_n.eq(self.cs_n), spi.sclk.eq(self.sclk), spi.mosi.eq(self.mosi),
                 self.miso.eq(spi.miso), spi.link_status.eq(self.link_status),
-                tx.trigger.eq(spi.trigger), self.trigger.eq(spi.trigger),
+                # free-running as the ground design runs it: back to back
+                spi.free.eq(self.free), tx.trigger.eq(spi.trigger | (self.free & ~tx.busy)),
+                self.trigger.eq(spi.trigger),
                 self.latch.eq(tx.data.ready), self.payload.eq(spi.data.payload),
                 self.tx.eq(tx.tx), self.frames.eq(spi.frames), self.slow.eq(spi.slow),
                 self.cut_short.eq(spi.cut_short),
@@ -62,6 +65,8 @@ def spi_frame_top(clk_hz=CLK_HZ, bit_rate=BIT_RATE):
     ({"counter_width": 7}, ValueError, "Counter width must be an integer in 8..64, not 7"),
     ({"counter_width": 16.0}, TypeError, "Counter width must be an integer in 8..64, not 16.0"),
     ({"counter_width": True}, TypeError, "Counter width must be an integer in 8..64, not True"),
+    ({"hold_cycles": 0}, ValueError, "Hold time must be an integer in 1..4294967295, not 0"),
+    ({"hold_cycles": 10.0}, TypeError, "Hold time must be an integer in 1..4294967295, not 10.0"),
 ])
 def test_bad_parameters_are_rejected_with_exact_messages(make, kwargs, exc, message):
     with pytest.raises(exc) as info:
