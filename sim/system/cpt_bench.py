@@ -30,13 +30,19 @@ here at its defaults) with times scaled back to real time:
   and lead it by at most one host sample; a rise is a dead time after the fall;
 - at most one enable high at any time (every change of every enable pin is
   recorded, so every cycle is covered);
-- the bus minimum within ``v_tolerance`` of the host's; the bus never below
-  ``v_limit`` (53.1 V);
+- each hand-over's bus minimum within the range the host model allows for
+  the two known differences: the hysteresis phase (a hand-over may begin
+  anywhere in the 57.5-58.5 V band; the host's began at 58.06 V) and the lag
+  (the energy the scenario's loads take in a dead window shifted by up to the
+  lag bound); that energy itself, which the phase does not move, within its
+  range; the bus never below ``v_limit`` (53.1 V);
+- each coil's mode leads its enable rising and lags it falling by the relay time;
 - the driver reads back the dead time the build has (30 ms / S in cycles).
 
 Parameters (:func:`sim.harness.params`): ``clk_hz``, ``compression``,
 ``selector_times`` (the build's, s), ``adc_sample_period`` (the build's,
-cycles), ``v_tolerance`` (V), ``progress`` (a file: a line per 5 % of the
+cycles), ``baud`` (the build's), ``until_s`` (stop at this real time, s:
+for trying things), ``progress`` (a file: a line per 5 % of the
 run), ``result`` (a JSON file for the figures).
 """
 
@@ -65,7 +71,6 @@ DEAD_TIME, RELAY_TIME = (float(v) for v in P.get("selector_times", (30e-3 / S, 5
 ADC_PERIOD = int(P.get("adc_sample_period", 248))
 #: The UART's rate (the build's): it is the one time base the run cannot compress.
 BAUD = int(P.get("baud", 3_000_000))
-V_TOLERANCE = float(P.get("v_tolerance", 0.5))
 #: Stop the run at this real time, s (the whole scenario by default).
 UNTIL = P.get("until_s")
 COILS = 6
@@ -270,27 +275,34 @@ def analyse(lv, writes, config):
     v_min, host_min = float(v.min()), float(host_v.min())
     assert not lv.overlaps, f"two primaries enabled at once at {lv.overlaps[:5]} ps"
     assert v_min >= s.v_limit, f"bus at {v_min:.3f} V, below the {s.v_limit} V limit"
-    assert abs(v_min - host_min) <= V_TOLERANCE, \
-        f"bus minimum {v_min:.3f} V, host scenario {host_min:.3f} V (tolerance {V_TOLERANCE} V)"
     assert config["dead_time"] == dead_cycles, (config, dead_cycles)
     assert not lv.adc.errors, lv.adc.errors[:3]
-    # what the minimum may be from the two known differences alone: the hysteresis
-    # phase (a hand-over may start anywhere in the band) and the lag (the dead
-    # window shifted by up to lag_bound, through the scenario's loads)
+    # What the minimum may be from the two known differences alone: the
+    # hysteresis phase (a hand-over may start anywhere in the band) and the
+    # lag (the dead window shifted by -2 dt .. lag_bound over the scenario's
+    # loads). The energy the loads take in the window depends on the lag only.
     loads = lv.plant.loads
     window = int(round(s.dead_time / dt))
-    span = []
-    for i0, _ in host.dead_windows:
-        if i0 + window > n:
-            continue
-        shifts = range(i0 - 2, min(n - window, i0 + int(np.ceil(lag_bound / dt))) + 1)
-        e = [float(np.sum(loads[j:j + window]) * dt) for j in shifts]
-        span.append((float(np.sqrt(s.v_low ** 2 - 2 * max(e) / s.capacitance)),
-                     float(np.sqrt(s.v_high ** 2 - 2 * min(e) / s.capacitance))))
-    short = np.array(lv.bus.trace["short"], int)
-    runs = np.diff(np.nonzero(np.diff(short))[0]) * dt
     energy = [0.5 * s.capacitance * (a * a - b * b) for a, b in drops]
     host_energy = [0.5 * s.capacitance * (a * a - b * b) for a, b in host_drops]
+    spans = []
+    assert len(drops) == len(host_drops), (drops, host_drops)
+    for (i0, _), (_, b_min), e_bench in zip(host.dead_windows, drops, energy):
+        shifts = range(i0 - 2, min(n - window, i0 + int(np.ceil(lag_bound / dt))) + 1)
+        if not shifts:                                # a run cut short (``until_s``)
+            continue
+        e = [float(np.sum(loads[j:j + window]) * dt) for j in shifts]
+        # the bench's window may hold one sample more (pins read on the 50 us grid)
+        e_lo, e_hi = min(e) - float(loads.max()) * dt, max(e) + float(loads.max()) * dt
+        v_lo = float(np.sqrt(s.v_low ** 2 - 2 * e_hi / s.capacitance))
+        v_hi = float(np.sqrt(s.v_high ** 2 - 2 * e_lo / s.capacitance))
+        spans.append({"energy_j": [e_lo, e_hi], "min_v": [v_lo, v_hi]})
+        assert e_lo <= e_bench <= e_hi, \
+            f"the loads took {e_bench:.4f} J in a dead window, the scenario's {e_lo:.4f}..{e_hi:.4f} J"
+        assert v_lo <= b_min <= v_hi, \
+            f"hand-over minimum {b_min:.3f} V, the host model's range {v_lo:.3f}..{v_hi:.3f} V"
+    short = np.array(lv.bus.trace["short"], int)
+    runs = np.diff(np.nonzero(np.diff(short))[0]) * dt
     return {
         "handovers": handovers,
         "relay_lead_ms": relay,
@@ -300,7 +312,7 @@ def analyse(lv, writes, config):
         "write_interval_ms": {"mean": float(np.mean(np.diff(w[:, 1]))) * 1e3,
                               "max": float(np.max(np.diff(w[:, 1]))) * 1e3},
         "min_bus_v": v_min, "host_min_bus_v": host_min,
-        "handover_min_range_v": span,
+        "handover_ranges": spans,
         "handover_drops_v": [(round(a, 3), round(b, 3)) for a, b in drops],
         "host_handover_drops_v": [(round(a, 3), round(b, 3)) for a, b in host_drops],
         "deadtime_energy_j": energy, "host_deadtime_energy_j": host_energy,
@@ -310,6 +322,12 @@ def analyse(lv, writes, config):
         "shortest_switch_interval_ms": float(runs.min()) * 1e3 if len(runs) else None,
         "conversions": len(lv.codes),
         "dead_time_cycles": config["dead_time"],
+        # every 20th sample (1 ms), for a figure: real time s, bench and host bus V, primary
+        "trace": {"t_s": [round(i * dt, 6) for i in range(0, n, 20)],
+                  "v": [round(float(x), 4) for x in v[::20]],
+                  "host_v": [round(float(x), 4) for x in host_v[::20]],
+                  "active": [int(x) for x in act[::20]],
+                  "host_active": [int(x) for x in host_active[::20]]},
     }
 
 
@@ -341,7 +359,7 @@ async def levels(dut):
     result = {"compression": S, "clk_hz": CLK_HZ, "selector_times_s": [DEAD_TIME, RELAY_TIME],
               "adc_sample_period": ADC_PERIOD, "baud": BAUD, "adc_sample_real_us": ADC_PERIOD / CLK_HZ * S * 1e6,
               "duration_s": duration, "sim_ms": (get_sim_time("ps") - lv.t0) * 1e-9,
-              "v_tolerance": V_TOLERANCE, "v_limit": lv.scenario.v_limit,
+              "v_limit": lv.scenario.v_limit,
               "wall_s": time.monotonic() - wall, **r}
     figures(dut, **result)
     if P.get("result"):

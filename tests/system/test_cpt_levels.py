@@ -18,11 +18,12 @@ COMPRESSION = 100.0
 ADC_SAMPLE_PERIOD = 50
 #: The thesis' dead time and the scenario's relay time, compressed.
 SELECTOR_TIMES = (30e-3 / COMPRESSION, 5e-3 / COMPRESSION)
-#: The UART at its fastest (4 cycles per bit): a position every 35 us, 3.5 ms of real time.
+#: The UART near its fastest (4.1 cycles per bit; the core's minimum is 4): a position
+#: every 35 us, 3.5 ms of real time (3 Mbaud: 7 ms).
 BAUD = 6_000_000
 
 
-def run_levels(tmp_path, v_tolerance, **params):
+def run_levels(tmp_path, **params):
     """One compressed run of the scenario through both designs; its figures."""
     from firmware.system import SystemTop
 
@@ -35,7 +36,7 @@ def run_levels(tmp_path, v_tolerance, **params):
 
     run_bench("system_cpt", design, "sim.system.cpt_bench",
               params={"clk_hz": CLK_HZ, "compression": COMPRESSION, "selector_times": SELECTOR_TIMES,
-                      "adc_sample_period": ADC_SAMPLE_PERIOD, "baud": BAUD, "v_tolerance": v_tolerance,
+                      "adc_sample_period": ADC_SAMPLE_PERIOD, "baud": BAUD,
                       "result": str(result), **params},
               key=("system_cpt", CLK_HZ, COMPRESSION, ADC_SAMPLE_PERIOD, BAUD))
     return json.loads(result.read_text())
@@ -95,19 +96,16 @@ def test_ground_design_selector_times_in_cycles():
 
 # ---------------------------------------------------------------- the levels together
 
-#: The bus minimum must agree with the host scenario's within this (docs/system-cpt.md):
-#: the hysteresis phase at the hand-over and the hand-over's lag move it.
-V_TOLERANCE = 0.5
-
-
 def test_long_stroke_hands_over_as_the_host_scenario_through_both_designs(tmp_path):
     """The scenario's platform x written over the UART, the selector gateware's
     pins driving the host bus model, the buffer gateware reading it through
     the ADC model and shorting it: the same primaries at the host's hand-over
     times (a fall no later than the position's age allows, a rise a dead time
-    after it), never two primaries on, the bus minimum within 0.5 V of the
-    host's and never below 53.1 V."""
-    r = run_levels(tmp_path, V_TOLERANCE)
+    after it), never two primaries on, each hand-over's bus minimum within the
+    range the host model gives for the hysteresis phase and the lag, the
+    energy the loads take in it within the range the lag gives, the bus never
+    below 53.1 V."""
+    r = run_levels(tmp_path)
     h = r["handovers"]
     # the start-up dead time, then 86 (index 1) -> right-hand coil (4) -> 86
     assert [(x["from"], x["to"]) for x in h] == [(-1, 1), (1, -1), (-1, 4), (4, -1), (-1, 1)]
@@ -120,6 +118,12 @@ def test_long_stroke_hands_over_as_the_host_scenario_through_both_designs(tmp_pa
     assert r["overlaps"] == 0 and r["pin_events"] >= 2 * len(h)
     assert all(abs(x - 5.0) <= 0.01 for x in r["relay_lead_ms"]), r["relay_lead_ms"]
     assert r["min_bus_v"] >= r["v_limit"] == 53.1
-    assert abs(r["min_bus_v"] - r["host_min_bus_v"]) <= V_TOLERANCE, r
+    for (v0, v_min), e, span in zip(r["handover_drops_v"], r["deadtime_energy_j"], r["handover_ranges"]):
+        assert span["min_v"][0] <= v_min <= span["min_v"][1], (v_min, span)
+        assert span["energy_j"][0] <= e <= span["energy_j"][1], (e, span)
+    assert len(r["handover_ranges"]) == 2
+    # the deepest drop is the first hand-over's, on the beam's peak acceleration (the host's too)
+    assert r["min_bus_v"] == pytest.approx(r["handover_drops_v"][0][1], abs=1e-3)
+    assert r["host_min_bus_v"] == pytest.approx(r["host_handover_drops_v"][0][1], abs=1e-3)
     assert r["dead_time_cycles"] == round(300e-6 * CLK_HZ)
     assert r["switch_changes"] > 50                   # the buffer gateware did hold the band
