@@ -42,7 +42,7 @@ What each run measures (``docs/system.md``):
 
 Parameters (:func:`sim.harness.params`): ``bit_rate`` (the build's), ``mode``
 (``sync`` or ``free``), ``frames``, ``control_hz``, ``ber``, ``burst``,
-``jitter_ps``, ``ppm`` ([ground, platform]), ``progress`` (a file: a line ``k frames`` every 10 frames), ``faults`` (list of
+``jitter_ps``, ``ppm`` ([ground, platform]), ``settle_frames`` (4), ``progress`` (a file: a line ``k frames`` every 10 frames), ``faults`` (list of
 ``{"kind": "stuck"|"garbage", "direction": "down"|"up", "frame": k,
 "frames": n}``), ``seed``, ``result`` (a JSON file for the figures).
 """
@@ -84,6 +84,8 @@ JITTER_PS = int(P.get("jitter_ps", 0))
 PPM = P.get("ppm", [50.0, -50.0])
 FAULTS = P.get("faults", [])
 SEED = int(P.get("seed", 1))
+#: Frames after the start (and after a fault) that the delay figures leave out.
+SETTLE = int(P.get("settle_frames", 4))
 #: SCLK of the controller: below f_clk / 4 (docs/spi-frame.md).
 SCLK_HZ = float(P.get("sclk_hz", 6.0e6))
 #: The frame length: the downlink payload and the uplink age (96 bits).
@@ -122,14 +124,22 @@ def figures(dut, **values):
     dut._log.info("FIGURES " + json.dumps(values, sort_keys=True))
 
 
+#: The payload the ground design sends before the controller's first frame
+#: (free-running: the SPI frame's payload register out of reset): all zero.
+IDLE = -1
+
+
 def pattern(k):
     """Frame ``k``'s enables: 1..7, different in any 7 frames in a row (the
-    uplink carries the applied enables back, so it names the frame it answers)."""
-    return k % 7 + 1
+    uplink carries the applied enables back, so it names the frame it answers);
+    :data:`IDLE`: none."""
+    return 0 if k == IDLE else k % 7 + 1
 
 
 def amplitudes(k):
     """Frame ``k``'s three current amplitudes (each frame's differ from the last)."""
+    if k == IDLE:
+        return (0,) * MOTORS
     return tuple(int(((k * 7919 + 3001 * i) % 50_000) - 25_000) or 1 for i in range(MOTORS))
 
 
@@ -261,7 +271,7 @@ def analyse(sysm):
     frames = sysm.frames
     sent = {pack(DOWNLINK, **{f"amplitude{i}": amplitudes(f["k"])[i] for i in range(MOTORS)},
                  **{f"enable{i}": _bits(pattern(f["k"]))[i] for i in range(MOTORS)}): f["k"]
-            for f in frames}
+            for f in frames + [{"k": IDLE}]}
     # --- downlink as the platform took it (host receiver model on its line)
     down = Receiver(CLK_HZ, BIT_RATE, 1).run(sysm.rec["platform_rx"].line(n_p))
     down_t = [sysm.pb.t0 + int(c) * pp for c in down.packet_cycles]
@@ -273,6 +283,7 @@ def analyse(sysm):
         else:
             down_k.append(None)
             undetected += 1
+            dut._log.info(f"downlink payload nobody sent: {unpack(DOWNLINK, int(p))}")
     raw = int(dut.platform__link.value)
     plat_stats = {k: (raw >> (32 * j)) & 0xFFFFFFFF for j, k in
                   enumerate(("start_seen", "ok", "corrected", "ecc", "code", "crc"))}
@@ -329,6 +340,10 @@ def analyse(sysm):
         applied.append((t, "off" if words == zero and not full else (max(full) if full else None)))
     dut._log.info(f"downlink taken (platform cycle, frame): {[(platform_cycle(sysm, t), k) for t, k in zip(down_t, down_k)]}")
     dut._log.info(f"frames (ground cycle of cs fall, end): {[(ground_cycle(sysm, f['cs_fall']), ground_cycle(sysm, f['rises'][63])) for f in frames]}")
+    if unexplained:
+        dut._log.info(f"downlink taken (platform cycle, frame): "
+                      f"{[(platform_cycle(sysm, t), k) for t, k in zip(down_t, down_k)][:60]}")
+        dut._log.info(f"frames (ground cycle of cs fall): {[ground_cycle(sysm, f['cs_fall']) for f in frames]}")
     assert not unexplained, f"{len(unexplained)} DAC updates no host model explains, first {unexplained[:3]}"
 
     # watchdog: motors off within the documented time after the last good packet
@@ -358,7 +373,7 @@ def analyse(sysm):
 
     # --- uplink as the ground took it, and read at the ground port
     up = Receiver(CLK_HZ, BIT_RATE, 1).run(sysm.rec["ground_rx"].line(n_g))
-    up_c = set(int(c) for c in up.packet_cycles)
+    up_c = {int(c): unpack(UPLINK, int(p)) for c, p in zip(up.packet_cycles.tolist(), up.payloads.tolist())}
     readable = {}                               # ground valid cycle -> uplink fields
     for f in frames:
         pf = f["parsed"]
@@ -366,8 +381,14 @@ def analyse(sysm):
             continue
         trig = ground_cycle(sysm, f["cs_fall"]) + 2
         valid = trig - pf["age_cycles"]
-        assert valid in up_c or valid - 1 in up_c or valid + 1 in up_c, \
-            f"frame {f['k']}: the uplink read (valid in cycle {valid}) is not one the host model took"
+        assert valid in up_c, \
+            f"frame {f['k']}: the uplink read (valid in cycle {valid}) is not one the host model took " \
+            f"({sorted(up_c, key=lambda u: abs(u - valid))[:2]})"
+        # and what the frame read is that packet's payload
+        m = up_c[valid]
+        assert (pf["positions"], pf["enabled"], pf["watchdog"]) == \
+            ([m[f"position{i}"] for i in range(MOTORS)], [bool(m[f"enabled{i}"]) for i in range(MOTORS)],
+             bool(m["watchdog"])), f"frame {f['k']} read {pf}, the host model took {m}"
         readable[valid] = pf
     # every uplink packet the model took carries the encoder positions of its latch
     bit_ps = 1e12 / BIT_RATE
@@ -381,23 +402,44 @@ def analyse(sysm):
             got = fields[f"position{i}"]
             ok = any(n % (1 << 20) == got for n in count_range(seg))
             assert ok, f"uplink at ground cycle {c}: position{i} {got}, encoder {seg.min():.2f}..{seg.max():.2f}"
+    # The loop delay: to the ground receiver's valid cycle of the first uplink
+    # packet that carries this frame's enables back (the positions latched as
+    # its currents took effect). Every one of those a frame read is held to
+    # the pins above; free-running, some are overwritten before a frame
+    # reads them, so the host model's valid cycle on the recorded line is
+    # the time (the two are the same cycle wherever a frame read it).
     loop = {}
-    items = sorted(readable.items())
+    read_loop = {}
+    ups = [(int(c), unpack(UPLINK, int(p))) for c, p in zip(up.packet_cycles.tolist(), up.payloads.tolist())]
     for f in frames:
         t_end = f["rises"][63]
         want = _bits(pattern(f["k"]))
-        for valid, pf in items:
-            t_r = sysm.gb.t0 + valid * pg
+        for c, fields in ups:
+            t_r = sysm.gb.t0 + c * pg
             if t_r <= t_end:
                 continue
             if t_r - t_end > 4 * PACKET_BITS * bit_ps + sysm.control_ps:
                 break
-            if tuple(int(e) for e in pf["enabled"]) == want and not pf["watchdog"]:
+            if tuple(fields[f"enabled{i}"] for i in range(MOTORS)) == want and not fields["watchdog"]:
                 loop[f["k"]] = (t_r - t_end) / 1e6
+                if any(abs(v - c) <= 1 for v in readable):
+                    read_loop[f["k"]] = loop[f["k"]]
                 break
-    return dict(down=down, up=up, dac_delay=dac_delay, loop=loop, undetected=undetected,
+    return dict(down=down, up=up, dac_delay=dac_delay, loop=loop, read_loop=read_loop, undetected=undetected,
                 garbage_enables=garbage_enables, watchdog_us=watchdog_us, updates=len(updates),
                 plat_stats=plat_stats)
+
+
+def steady_frames():
+    """The frames the delay figures count: not the first :data:`SETTLE`, nor
+    those from a fault's start to :data:`SETTLE` frames after its end. (With
+    the motors off, the platform sends back to back; the first downlink
+    packet's uplink then waits for the line, up to a packet, and the next
+    few catch up: a start-up transient, reported apart.)"""
+    out = set(range(SETTLE, FRAMES))
+    for f in FAULTS:
+        out -= set(range(f["frame"], f["frame"] + f["frames"] + SETTLE + 1))
+    return out
 
 
 def stats(values):
@@ -426,17 +468,30 @@ async def system(dut):
     def counters(transport):
         return Driver(transport).link_counters()
 
+    read_from = s.gb.now_cycle()
     ground_counters = await bridge(counters)(s.transport)
+    read_to = s.gb.now_cycle()
     r = analyse(s)
+    steady = steady_frames()
+    # the counters as the driver read them over the UART: the host model's on
+    # the line up to the read (packets still arrive while it runs, free-running)
+    names = ("start_seen", "ok", "corrected", "ecc", "code", "crc")
+    got = {k: ground_counters[f"rx_{k}"] for k in names}
+    lo, hi = (Receiver(CLK_HZ, BIT_RATE, 1).run(s.rec["ground_rx"].line(c)).stats for c in (read_from, read_to))
+    assert all(lo[k] <= got[k] <= hi[k] for k in names), \
+        f"ground link counters {got}, host model {lo} .. {hi} during the read"
     up = r["up"]
-    model = {k: up.stats[k] for k in ("start_seen", "ok", "corrected", "ecc", "code", "crc")}
-    got = {k: ground_counters[f"rx_{k}"] for k in model}
-    assert got == model, f"ground link counters {got}, host model {model}"
     result = {
         "mode": MODE, "bit_rate": BIT_RATE, "frames": FRAMES, "control_hz": CONTROL_HZ, "ber": BER,
-        "ppm": PPM, "dac_delay_us": stats(r["dac_delay"].values()), "loop_delay_us": stats(r["loop"].values()),
+        "ppm": PPM, "settle_frames": SETTLE, "steady_frames": len(steady),
+        "dac_delay_us": stats(v for k, v in r["dac_delay"].items() if k in steady),
+        "loop_delay_us": stats(v for k, v in r["loop"].items() if k in steady),
+        "loop_delay_read_us": stats(v for k, v in r["read_loop"].items() if k in steady),
+        "loop_delay_transient_us": stats(v for k, v in r["loop"].items() if k not in steady),
+        "loop_delay_by_frame_us": {str(k): round(v, 3) for k, v in sorted(r["loop"].items())},
+        "dac_delay_by_frame_us": {str(k): round(v, 3) for k, v in sorted(r["dac_delay"].items())},
         "packets": FRAMES, "down_taken": len(r["down"].payloads), "up_taken": len(up.payloads),
-        "answered": len(r["loop"]), "undetected": r["undetected"], "garbage_enables": r["garbage_enables"],
+        "answered": len(r["loop"]), "answers_read": len(r["read_loop"]), "undetected": r["undetected"], "garbage_enables": r["garbage_enables"],
         "watchdog_us_max": max(r["watchdog_us"], default=None), "dac_updates": r["updates"],
         "errors_injected": [s.down.errors, s.up.errors], "config": str(config),
         "platform_counters": r["plat_stats"], "ground_counters": got,
