@@ -1,8 +1,6 @@
 """The whole system in one simulation: both designs, two crystals, the radio
 between them (``sim/system/system_bench.py``; ``docs/system.md``)."""
 
-import pytest
-
 from .helpers import run
 
 BIT_RATE = 1_280_000
@@ -10,7 +8,6 @@ BIT_US = 1e6 / BIT_RATE
 CYCLE_US = 1e6 / 24_756_000
 
 
-@pytest.mark.xdist_group("system")
 def test_synchronised_loop_delay_is_two_packets_and_its_jitter_a_few_cycles(tmp_path):
     """Synchronised (one packet per SPI frame), +-50 ppm crystals, a clean
     channel: every frame's currents reach the DAC as the host commutator model
