@@ -1,0 +1,48 @@
+"""The rotary arm's position loop closed through the simulated gateware
+(``sim/system/control_bench.py``) against the host model of the same loop
+(``host/control/spiloop.py``): issue 8's last item (``docs/control.md``,
+"The loop on the simulated gateware")."""
+
+import json
+
+import pytest
+
+from mlcms.toolchain import run_bench
+
+CLK_HZ = 24_756_000
+BIT_RATE = 1_280_000
+#: 20 ms of loop time: the move (18 ms from the first frame) and 2 ms of settling.
+FRAMES = 160
+
+
+def run(tmp_path, **params):
+    """One control-loop run on the system bench's build; returns its figures."""
+    from firmware.system import SystemTop
+
+    result = tmp_path / "control.json"
+    run_bench("system", lambda: SystemTop(clk_hz=CLK_HZ, bit_rate=BIT_RATE, ground={"selector": True}),
+              "sim.system.control_bench", params={**params, "bit_rate": BIT_RATE, "result": str(result)},
+              key=("system", CLK_HZ, BIT_RATE))
+    return json.loads(result.read_text())
+
+
+@pytest.mark.xdist_group("system")
+def test_host_model_and_gateware_agree_on_delays_and_error_trace(tmp_path):
+    """Sync mode, one SPI frame per 8 kHz sample, +-10 ppm crystals, a clean
+    channel. Per sample after the first dwell: the delay from the sample to the
+    DAC update with its current is the host model's to the cycle (1 allowed),
+    the delay from the uplink latch to the read within 5 cycles (the host's
+    link latency is a fixed 106.5 bit times where each receiver decides on
+    its own 16x sample grid), and the error trace within 2 encoder counts of the host's while
+    the error itself peaks at tens of counts."""
+    r = run(tmp_path, frames=FRAMES, ppm=[10.0, -10.0])
+    compared = FRAMES - r["delays_from_frame"]
+    down, up = r["delay_sample_to_applied_diff_cycles"], r["delay_latched_to_read_diff_cycles"]
+    # most samples' currents are identified in the DAC words (a repeated word is not)
+    assert down["n"] >= 0.8 * compared, down
+    assert max(abs(down["min"]), abs(down["max"])) <= 1, down
+    assert up["n"] >= compared - 1, up
+    assert max(abs(up["min"]), abs(up["max"])) <= 5, up
+    assert r["peak_error_counts"] >= 20, r["peak_error_counts"]
+    assert r["error_diff_counts"]["max"] <= 2, r["error_diff_counts"]
+    assert r["encoder_skips"] == 0 and r["watchdog_frames"] <= 8
