@@ -154,7 +154,7 @@ def run_sim(args, display):
     import tempfile
     from pathlib import Path
 
-    from firmware.designs import design
+    from firmware.system import SystemTop
 
     from .. import toolchain
 
@@ -169,11 +169,14 @@ def run_sim(args, display):
 
         def simulate():
             try:
-                toolchain.run_bench("ground", lambda: design("ground", 24_756_000, selector=True),
+                # the ground design inside the system top: the suite's compile of the
+                # benches (sim/firmware/view.py's system_top; mlcms imports no sim module)
+                toolchain.run_bench("system", lambda: SystemTop(clk_hz=24_756_000, bit_rate=1_280_000,
+                                                                ground={"selector": True}),
                                     "sim.driver.driver_bench", testcase="monitor_samples_the_ground_design",
                                     params={"monitor": {"count": args.count, "interval": args.interval,
                                                         "result": str(result)}},
-                                    key=("ground", 24_756_000, True))
+                                    key=("system", 24_756_000, 1_280_000))
             except BaseException as e:  # reported below, in the main thread
                 failure.append(e)
 

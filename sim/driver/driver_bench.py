@@ -1,8 +1,10 @@
 """cocotb bench: the host driver (``host/driver``) against the ground FPGA design.
 
-The design is ``firmware.designs.design("ground", 24_756_000, selector=True)``
-on its emitted Verilog (the top ``ground``, the same compile as
-``sim/firmware/ground_bench.py``). The driver is the blocking code a PC
+The design is ``GroundDesign(clk_hz=24_756_000, selector=True)`` inside the
+system top (``sim/firmware/view.py``: its pins under their own names, the
+platform design held in reset), the one compile of
+``sim/firmware/ground_bench.py``, ``platform_bench.py`` and the system
+bench. The driver is the blocking code a PC
 runs; each test runs it in a thread (``cocotb.task.bridge``), its bytes
 going through cocotbext-uart on ``uart__rx`` / ``uart__tx``
 (``sim/driver/transport.py``). Uplink packets on ``radio__rx`` come from
@@ -34,6 +36,7 @@ from host.link.receiver import Receiver
 from sim.driver import scenarios
 from sim.driver.transport import CocotbTransport
 from sim.firmware.common import BIT_RATE, CLK_HZ, PERIOD_PS, Link, Recorder, drive
+from sim.firmware.view import view
 from sim.ground.spi_master import SpiMaster
 from sim.harness import Bench, params
 
@@ -92,6 +95,7 @@ async def driver_against_the_ground_design(dut):
     fields on ``radio__tx``; an SPI frame packed by the driver's helper puts
     its own; an uplink packet on ``radio__rx`` reads back in one burst, with
     its age, and in the SPI frame's MISO."""
+    dut = view(dut, "ground")
     g = Ground(dut)
     await g.start()
     amps, enables = (-12345, 23456, 32767), (1, 0, 1)
@@ -191,6 +195,7 @@ async def monitor_samples_the_ground_design(dut):
     """The monitor's snapshots while uplink packets come in and then stop:
     one JSON line per refresh; the last refresh's counters equal the host
     receiver model's on the line driven, and the link is reported lost."""
+    dut = view(dut, "ground")
     m = P.get("monitor", {})
     count, interval = int(m.get("count", 4)), float(m.get("interval", 0.5e-3))
     result = m.get("result")

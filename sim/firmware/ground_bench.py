@@ -1,5 +1,8 @@
 """cocotb bench: the ground FPGA design (``firmware/ground.py``, with the CPT
-primary selector: the ULX3S configuration) on its emitted Verilog.
+primary selector: the ULX3S configuration) on its emitted Verilog, inside the
+system top (``sim/firmware/view.py``: its pins under their own names, the
+platform design held in reset; one compile with the platform, driver and
+system benches).
 
 Pins only: UART commands from the host protocol model
 (``host/ground/protocol.py``) through cocotbext-uart on ``uart__rx``, replies
@@ -27,6 +30,7 @@ from host.ground.protocol import ReplyParser, read_command, write_command
 from host.ground.spi_frame import mosi_word, parse_miso, substitute
 from host.link.receiver import Receiver
 from sim.firmware.common import BIT_RATE, CLK_HZ, PERIOD_PS, Link, Recorder, cycle_of_ns, drive, packet_starts
+from sim.firmware.view import view
 from sim.ground.common import off_grid
 from sim.ground.spi_master import SpiMaster
 from sim.harness import Bench, params
@@ -128,6 +132,7 @@ async def uart_commands_against_the_register_map(dut):
     burst with its age; the link counters equal the host receiver model's;
     the selector takes its position from the map and switches its coil on
     one dead time after reset."""
+    dut = view(dut, "ground")
     uplink = pack(UPLINK, position0=123_456, position1=(1 << 20) - 7000, position2=777, enabled0=1,
                   enabled2=1, watchdog=0)
     t_up = 30_000.3
@@ -223,6 +228,7 @@ async def spi_frames_send_one_packet_each(dut):
     """One packet per SPI frame: START on the line 3 cycles after the cycle
     CS_n falls in, the frame's payload in it; MISO carries the newest uplink
     payload and its exact age; a frame cut short sends the substitute."""
+    dut = view(dut, "ground")
     uplink = pack(UPLINK, position0=1, position1=2, position2=(1 << 20) - 1, enabled1=1, watchdog=1)
     n_radio = 8000
     g = Ground(dut, n_radio)

@@ -1,4 +1,6 @@
-"""cocotb bench: the platform FPGA design (``firmware/platform.py``) on its emitted Verilog.
+"""cocotb bench: the platform FPGA design (``firmware/platform.py``) on its emitted Verilog,
+inside the system top (``sim/firmware/view.py``: its pins under their own names, the
+ground design held in reset; one compile with the ground, driver and system benches).
 
 The top level's pins only: ``radio__rx`` is driven with downlink packets
 built by the host link model (``host.link.packet`` / ``channel``), the
@@ -33,6 +35,7 @@ from host.link.transmitter import triggered
 from host.motion.commutator import CommutatorModel, MultiCommutatorModel
 from host.platform.watchdog import WatchdogModel, timeout_cycles
 from sim.firmware.common import BIT_RATE, CLK_HZ, PERIOD_PS, Link, Recorder, cycle_of_ns, drive, packet_starts
+from sim.firmware.view import view
 from sim.harness import Bench, params
 from sim.motion.encoder import lines
 from sim.motion.spi_devices import AD5754R, AD7476A
@@ -224,6 +227,7 @@ async def setpoints_and_uplink_match_the_host_models(dut):
     host link model; the DAC setpoints are the host commutator's, the uplink
     carries the positions, the applied enables and the watchdog bit, and
     starts UPLINK_LEAD (15) bit times before each downlink packet ends."""
+    dut = view(dut, "platform")
     targets = (5000, -7000, 9000)
     speed = 0.25
     hold = int(max(abs(t) for t in targets) / speed) + 200
@@ -307,6 +311,7 @@ async def the_watchdog_on_the_top_level(dut):
     plus the commutator and DAC loops, the uplink says so; a noise burst and
     garbage packets enable nothing; only a valid packet asking for a motor
     enables it."""
+    dut = view(dut, "platform")
     rng = np.random.default_rng(SEED + 1)
     per_pkt = 123 * CLK_HZ / BIT_RATE
     amps = (-15000, 25000, 18000)
@@ -385,6 +390,7 @@ async def a_bus_over_voltage_shorts_the_secondary_and_stops_the_motors(dut):
     hysteresis but latch nothing; the first code at the limit latches the
     fault: the switch stays shorted, the motors go off and stay off while
     valid packets keep asking for them."""
+    dut = view(dut, "platform")
     per_pkt = 123 * CLK_HZ / BIT_RATE
     amps = (10000, -10000, 20000)
     cmd = pack(DOWNLINK, **{f"amplitude{i}": amps[i] for i in range(MOTORS)},
@@ -452,6 +458,7 @@ async def homing_zeroes_the_counts_and_the_commutation_angle(dut):
     commutator's wrap correction, a later one (homing still set, no new
     rising edge) does nothing. Each motor sits still on its index (so the
     zero is exact) and then moves 100 counts."""
+    dut = view(dut, "platform")
     per_pkt = 123 * CLK_HZ / BIT_RATE
     targets = (600, -900, 1200)          # motor 1 through zero: its wrap correction is not zero
     amps = (20000, -25000, 15000)

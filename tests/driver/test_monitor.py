@@ -2,11 +2,15 @@
 any work; on a serial port (a pty with the register file's model behind
 it) it shows the refreshes, or prints JSON lines and nothing else."""
 
+import gc
 import json
+import warnings
 
 import pytest
+from amaranth.hdl import UnusedElaboratable
 
 from mlcms.cli import main
+from tests.firmware.helpers import SYSTEM_KEY, system_top
 
 from .helpers import PtyBoard
 
@@ -76,6 +80,18 @@ def test_a_board_that_does_not_answer_is_one_line_and_exit_1(capsys):
                    "the board powered, programmed with the ground design and on this port?\n")
 
 
+def built(design):
+    """``(clk_hz, bit_rate, signature)`` of the top ``design()`` builds; the top
+    collected here, its "never elaborated" warning silenced."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnusedElaboratable)
+        top = design()
+        out = (top.clk_hz, top.bit_rate, top.signature)
+        del top
+        gc.collect()
+    return out
+
+
 def test_sim_shows_the_refreshes_the_bench_writes(capsys, monkeypatch):
     """``--sim`` without the simulation: ``run_bench`` replaced by one that
     writes the monitor's snapshots of the register file's model, as the
@@ -84,10 +100,11 @@ def test_sim_shows_the_refreshes_the_bench_writes(capsys, monkeypatch):
     from host.driver.monitor import Monitor
     from mlcms import toolchain
 
-    calls = []
+    calls, designs = [], []
 
     def fake_run_bench(name, design, module, testcase=None, params=None, key=None, **kw):
         calls.append((name, module, testcase, params["monitor"]["count"], params["monitor"]["interval"]))
+        designs.append((key, built(design)))
         m = Monitor(Driver(FakeTransport()))
         with open(params["monitor"]["result"], "w") as f:
             for _ in range(params["monitor"]["count"]):
@@ -98,7 +115,9 @@ def test_sim_shows_the_refreshes_the_bench_writes(capsys, monkeypatch):
     code, out, err = run(capsys, "--sim", "--count", "2", "--json")
     assert code == 0 and err == ""
     assert [json.loads(line)["refresh"] for line in out.splitlines()] == [1, 2]
-    assert calls == [("ground", "sim.driver.driver_bench", "monitor_samples_the_ground_design", 2, 0.5e-3)]
+    assert calls == [("system", "sim.driver.driver_bench", "monitor_samples_the_ground_design", 2, 0.5e-3)]
+    # the suite's system top (one compile with the benches): the same key, parameters and pins
+    assert designs == [(SYSTEM_KEY, built(system_top))]
     code, out, err = run(capsys, "--sim", "--count", "1")
     assert code == 0 and out == "" and "refresh 1" in err and err.startswith("mlcms monitor: simulating")
 

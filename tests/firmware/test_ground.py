@@ -1,5 +1,6 @@
 """The ground design's benches (``sim/firmware/ground_bench.py``), one test per scenario,
-on one compile of the emitted top level (with the CPT primary selector)."""
+on the ground design (with the CPT primary selector) inside the system top: the one
+compile the platform, driver and system benches share (``tests/firmware/helpers.py``)."""
 
 from .helpers import run
 

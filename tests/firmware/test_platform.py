@@ -1,5 +1,6 @@
 """The platform design's benches (``sim/firmware/platform_bench.py``), one test per scenario,
-all on one compile of the emitted top level."""
+on the platform design inside the system top: the one compile the ground, driver and
+system benches share (``tests/firmware/helpers.py``)."""
 
 from .helpers import run
 
