@@ -27,7 +27,7 @@ def run_levels(tmp_path, **params):
     """One compressed run of the scenario through both designs; its figures."""
     from firmware.system import SystemTop
 
-    result = tmp_path / "cpt-levels.json"
+    result = (tmp_path / "cpt-levels.json").resolve()     # the simulator runs elsewhere
 
     def design():
         return SystemTop(clk_hz=CLK_HZ, ground={"selector": True, "selector_times": SELECTOR_TIMES,
