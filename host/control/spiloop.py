@@ -80,6 +80,10 @@ class Timings:
     up_latch: np.ndarray
     up_valid: np.ndarray
     apply: np.ndarray
+    #: predicted only (:func:`schedule`), for diagnosis: each frame's downlink
+    #: ``valid`` on the platform and each uplink packet's trigger there (s)
+    down_valid: np.ndarray = None
+    up_trigger: np.ndarray = None
 
     def read_index(self):
         """Per frame, the uplink packet its MISO carries (-1: none yet): the
@@ -159,7 +163,8 @@ def schedule(cs_fall, ground, platform, bit_rate, *, uplink_lead, counts_per_per
     up_valid = up_lat + lt.latency(bit_rate, platform, ground) + channel_delay
     # the ground's receiver: valid in a ground cycle
     up_valid = ground.time(ground.cycle_at_or_after(up_valid))
-    return Timings(sample=sample, up_latch=up_lat, up_valid=up_valid, apply=apply)
+    return Timings(sample=sample, up_latch=up_lat, up_valid=up_valid, apply=apply,
+                   down_valid=platform.time(v - WATCHDOG_CYCLES), up_trigger=up_trig)
 
 
 @dataclass

@@ -54,9 +54,12 @@ from host.control.plant import FRICTION_SMOOTHING, Plant, PlantState
 from host.driver import Driver
 from host.driver import spi as spiframe
 from host.link.packet import PACKET_BITS
+from host.link.receiver import Receiver
+from host.link.timer import packet_timer_strobes
 from host.motion.commutator import CommutatorModel
 from host.motion.dac import REG_DAC
 from sim.driver.transport import CocotbTransport
+from sim.firmware.common import Recorder
 from sim.ground.spi_master import SpiMaster
 from sim.harness import Bench, params
 from sim.motion.spi_devices import AD7476A
@@ -282,6 +285,10 @@ class Loop:
         await self.pb.start()
         self.arm = Arm(dut, self.pb, self.dac)
         cocotb.start_soon(self.arm.run())
+        self.rec = {"platform_rx": Recorder(self.pb, dut.platform__radio__rx),
+                    "ground_rx": Recorder(self.gb, dut.ground__radio__rx)}
+        for r in self.rec.values():
+            cocotb.start_soon(r.run())
         self.down = Channel(dut.ground__radio__tx, dut.platform__radio__rx, BIT_RATE, seed=1).start()
         self.up = Channel(dut.platform__radio__tx, dut.ground__radio__rx, BIT_RATE, seed=2).start()
 
@@ -379,6 +386,14 @@ def measured_timings(raw):
     return spiloop.Timings(sample=sample, up_latch=up_latch, up_valid=up_valid, apply=apply), ambiguous
 
 
+def line_of(changes, n):
+    """A recorded line's value per cycle (``sim.firmware.common.Recorder``'s changes)."""
+    out = np.zeros(n, np.uint8)
+    for (c, v), nxt in zip(changes, changes[1:] + [(n, None)]):
+        out[max(0, c):max(0, min(n, nxt[0]))] = v
+    return out
+
+
 def start_frame():
     """The first frame of the delay comparison: the end of the move's first dwell."""
     return int(math.ceil(MOVE.dwell * CONTROL_HZ))
@@ -424,6 +439,27 @@ def compare(raw):
         return {"mean": round(float(x.mean()) * scale, 3), "min": round(float(x.min()) * scale, 3),
                 "max": round(float(x.max()) * scale, 3), "n": int(x.size)}
 
+    # diagnosis: the host's packet-level link times against the link's cycle
+    # models (receiver, packet timer) on the lines as recorded
+    down_rx = Receiver(CLK_HZ, BIT_RATE, 1).run(line_of(raw["platform_rx"], raw["n_platform"]))
+    up_rx = Receiver(CLK_HZ, BIT_RATE, 1).run(line_of(raw["ground_rx"], raw["n_ground"]))
+    strobes = down_rx.bit_cycles[packet_timer_strobes(down_rx.bits, lead=UPLINK_LEAD)] + 1
+    late = pred.sample >= pred.sample[start_frame()]
+
+    def nearest(pred_cycles, model_cycles):
+        model_cycles = np.sort(np.asarray(model_cycles, dtype=np.int64))
+        j = np.clip(np.searchsorted(model_cycles, pred_cycles), 1, model_cycles.size - 1)
+        lo, hi = model_cycles[j - 1], model_cycles[j]
+        return np.where(pred_cycles - lo <= hi - pred_cycles, pred_cycles - lo, pred_cycles - hi)
+
+    dn_valid_c = platform.cycle_at_or_after(pred.down_valid[late])
+    up_trig_c = platform.cycle_at_or_after(pred.up_trigger[pred.up_trigger >= pred.sample[start_frame()]])
+    up_valid_c = ground.cycle_at_or_after(gw.up_valid[gw.up_valid >= pred.sample[start_frame()]])
+    diagnosis = {
+        "down_valid_host_minus_receiver_model": st(nearest(dn_valid_c, down_rx.packet_cycles)),
+        "up_trigger_host_minus_timer_model": st(nearest(up_trig_c, strobes)),
+        "up_valid_miso_minus_receiver_model": st(nearest(up_valid_c, up_rx.packet_cycles)),
+    }
     ediff_h = (err_gw - host.error) / res
     ediff_r = (err_gw - replay.error) / res
     peak = float(np.abs(err_gw).max())
@@ -442,14 +478,15 @@ def compare(raw):
         "host_peak_error_counts": round(float(np.abs(host.error).max()) / res, 2),
         "error_diff_counts": {"max": round(float(np.abs(ediff_h).max()), 2),
                               "rms": round(float(np.sqrt(np.mean(ediff_h ** 2))), 3),
-                              "samples_equal": int(np.count_nonzero(ediff_h == 0))},
+                              "counts_read_equal": int(np.count_nonzero(count == host.counts_read))},
         "error_diff_counts_replay": {"max": round(float(np.abs(ediff_r).max()), 2),
                                      "rms": round(float(np.sqrt(np.mean(ediff_r ** 2))), 3),
-                                     "samples_equal": int(np.count_nonzero(ediff_r == 0))},
+                                     "counts_read_equal": int(np.count_nonzero(count == replay.counts_read))},
         "words_diff_max": int(np.abs(np.array([f["word"] for f in frames]) - host.word).max()),
         "encoder_holds": raw["held"], "encoder_skips": raw["skips"],
         "watchdog_frames": sum(1 for f in frames if f["watchdog"]),
         "dac_updates": len(raw["ldac"]),
+        "diagnosis_cycles": diagnosis,
         "error_trace_counts": {"gateware": (err_gw / res).round(2).tolist(),
                                "host": (host.error / res).round(2).tolist()},
     }
@@ -471,7 +508,9 @@ async def control_loop(dut):
     await s.controller()
     await Timer(2 * PACKET_BITS * round(1e12 / BIT_RATE), unit="ps")
     raw = {"pg": s.pg, "pp": s.pp, "t0_ground": s.gb.t0, "t0_platform": s.pb.t0, "frames": s.frames,
-           "ldac": s.arm.ldac, "changes": s.arm.changes, "held": s.arm.held, "skips": s.arm.skips}
+           "ldac": s.arm.ldac, "changes": s.arm.changes, "held": s.arm.held, "skips": s.arm.skips,
+           "platform_rx": s.rec["platform_rx"].changes, "ground_rx": s.rec["ground_rx"].changes,
+           "n_platform": s.pb.now_cycle(), "n_ground": s.gb.now_cycle()}
     if P.get("raw"):
         with open(P["raw"], "w") as fh:
             json.dump(raw, fh)

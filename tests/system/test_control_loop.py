@@ -5,8 +5,6 @@
 
 import json
 
-import pytest
-
 from mlcms.toolchain import run_bench
 
 CLK_HZ = 24_756_000
@@ -19,14 +17,13 @@ def run(tmp_path, **params):
     """One control-loop run on the system bench's build; returns its figures."""
     from firmware.system import SystemTop
 
-    result = tmp_path / "control.json"
+    result = (tmp_path / "control.json").resolve()
     run_bench("system", lambda: SystemTop(clk_hz=CLK_HZ, bit_rate=BIT_RATE, ground={"selector": True}),
               "sim.system.control_bench", params={**params, "bit_rate": BIT_RATE, "result": str(result)},
               key=("system", CLK_HZ, BIT_RATE))
     return json.loads(result.read_text())
 
 
-@pytest.mark.xdist_group("system")
 def test_host_model_and_gateware_agree_on_delays_and_error_trace(tmp_path):
     """Sync mode, one SPI frame per 8 kHz sample, +-10 ppm crystals, a clean
     channel. Per sample after the first dwell: the delay from the sample to the
