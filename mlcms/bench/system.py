@@ -4,15 +4,18 @@ Every run is the cocotb system bench (``sim/system/system_bench.py``): both
 FPGA designs in one simulation (``firmware/system.py``) on two crystals
 (+50 ppm ground, -50 ppm platform), joined by the channel model in both
 directions; the driver configures the ground design over the simulated UART
-and a controller sends one SPI frame per control period (8 kHz). The bench
-holds every DAC word, uplink position and counter to the host models; a run
-whose checks fail is an error here, not a figure.
+and a controller sends one SPI frame per control period (:func:`control_hz`).
+The bench holds every DAC word, uplink position and counter to the host
+models; a run whose checks fail is an error here, not a figure.
 
-Runs: each thesis bit rate in both modes (``sync``: one packet per SPI
-frame, START at chip select; ``free``: the ground transmitter back to back
-with the latest SPI payload), on a channel with BER ``BER``; then one fault
-scenario at 1.28 Mbit/s (a stuck downlink for 12 frames, then a garbage burst
-of 4 frames) for the watchdog.
+Runs, two at a time: each thesis bit rate in both modes (``sync``: one
+packet per SPI frame, START at chip select; ``free``: the ground transmitter
+back to back with the latest SPI payload) on a clean channel, for the
+delays; a loss run at 1.28 Mbit/s, BER 1e-3, synchronised (the issue's CI
+sample); a fault scenario at 1.28 Mbit/s (a stuck downlink for 12 frames,
+then a garbage burst of 4 frames) for the watchdog. Every run's own figures
+go to ``build/bench/system_runs.json``, the plot to
+``build/bench/system_delays.png``.
 
 Keys of ``build/bench/system.json`` (rates as strings in bit/s):
 
@@ -25,8 +28,8 @@ Keys of ``build/bench/system.json`` (rates as strings in bit/s):
 - ``watchdog_us_max``: last good downlink packet to zero current, the worst
   of all runs (the fault scenario trips it);
 - ``packets``: frames sent, all runs; ``packets_lost``: frames whose setpoints
-  never reached the platform (:func:`lost`), all runs, the fault scenario's
-  included; ``undetected``: packets taken that nobody sent; ``garbage_enables``:
+  never reached the platform (:func:`lost`), all runs, the loss run's and the
+  fault scenario's included; ``undetected``: packets taken that nobody sent; ``garbage_enables``:
   DAC updates with a motor on that no valid packet commanded (must be 0).
 
 Uplink losses are not in ``packets_lost``: the bench does not report how
@@ -47,10 +50,11 @@ MODES = ("sync", "free")
 CLK_HZ = 24_756_000
 #: The crystals' offsets, ground and platform (the issue: +-50 ppm at least).
 PPM = (50.0, -50.0)
-#: The channel of the rate x mode runs: the issue's CI sample's BER.
-BER = 1e-3
-#: Frames per rate x mode run, full and quick.
-FRAMES = {False: 100, True: 8}
+#: Frames per run, full and quick.
+FRAMES = {False: 100, True: 10}
+#: The loss run: the issue's CI sample (1.28 Mbit/s, BER 1e-3), frames (full, quick).
+LOSS = dict(bit_rate=1_280_000, mode="sync", ber=1e-3)
+LOSS_FRAMES = {False: 300, True: 10}
 #: The fault scenario (full, quick): a stuck downlink long enough to trip
 #: the watchdog (8 packet periods: 769 us at 1.28 Mbit/s, 6.2 frames at 8 kHz),
 #: then a garbage burst.
@@ -90,7 +94,8 @@ def control_hz(bit_rate):
     return 8000.0 if PACKET_BITS / bit_rate <= 1 / 8000 else 6000.0
 
 
-def run(bit_rate, mode, frames, *, ber=0.0, faults=(), seed=1, ppm=PPM, on_progress=None, poll_s=0.25):
+def run(bit_rate, mode, frames, *, ber=0.0, faults=(), seed=1, ppm=PPM, sclk_hz=None, on_progress=None,
+        poll_s=0.25):
     """One system bench run; returns its figures (the bench's ``result`` JSON).
 
     Parameters
@@ -106,6 +111,8 @@ def run(bit_rate, mode, frames, *, ber=0.0, faults=(), seed=1, ppm=PPM, on_progr
     seed : int
     ppm : (float, float)
         Ground and platform crystal offsets, ppm.
+    sclk_hz : float or None, Hz
+        The controller's SCLK (None: the bench's, 6 MHz).
     on_progress : callable or None
         ``on_progress(phase, k)`` every ``poll_s`` seconds: ``phase`` is
         ``"emit"``, ``"compile"`` (once per design content, cached in
@@ -127,6 +134,8 @@ def run(bit_rate, mode, frames, *, ber=0.0, faults=(), seed=1, ppm=PPM, on_progr
         params = {"bit_rate": bit_rate, "mode": mode, "frames": frames, "ber": ber, "ppm": list(ppm),
                   "control_hz": control_hz(bit_rate), "faults": list(faults), "seed": seed,
                   "result": str(result), "progress": str(progress)}
+        if sclk_hz is not None:
+            params["sclk_hz"] = float(sclk_hz)
         state = {"phase": "emit", "error": None}
 
         # What run_bench does, in steps, so that the phase can be shown.
@@ -180,23 +189,25 @@ def lost(r):
     """Frames of a run whose setpoints never reached the platform's DACs.
 
     A frame counts as taken when a DAC update shows its currents (the
-    bench's ``dac_delay`` samples, one per frame). In ``sync`` mode that is
-    ``frames - down_taken`` (one packet per frame); in ``free`` mode a frame's
-    payload goes out in one or two back-to-back packets, and it is lost only
-    when none of them got through.
+    bench's ``dac_delay_by_frame_us``, one entry per such frame, the
+    settling frames' included). In ``sync`` mode that is ``frames -
+    down_taken`` (one packet per frame); in ``free`` mode a frame's payload
+    goes out in one or two back-to-back packets, and it is lost only when
+    none of them got through.
     """
-    return r["frames"] - (r["dac_delay_us"]["n"] if r["dac_delay_us"] else 0)
+    return r["frames"] - len(r["dac_delay_by_frame_us"])
 
 
-def figures(runs, fault=None):
+def figures(runs, extra=()):
     """The bench's keys from system runs.
 
     Parameters
     ----------
     runs : list of dict
-        Bench results (each has its ``mode`` and ``bit_rate``).
-    fault : dict or None
-        The fault scenario's result (counts into the totals and the watchdog).
+        Bench results (each has its ``mode`` and ``bit_rate``): the delays.
+    extra : list of dict
+        Further runs (the loss run, the fault scenario) that count into the
+        totals and the watchdog only.
     """
     out = {"loop_delay_us": {}, "jitter_us": {}, "dac_delay_us": {}}
     for r in runs:
@@ -206,7 +217,7 @@ def figures(runs, fault=None):
         out["jitter_us"].setdefault(mode, {})[rate] = (None if loop["max"] is None
                                                       else loop["max"] - loop["min"])
         out["dac_delay_us"].setdefault(mode, {})[rate] = triple(r["dac_delay_us"])
-    every = list(runs) + ([fault] if fault else [])
+    every = list(runs) + list(extra)
     trips = [r["watchdog_us_max"] for r in every if r["watchdog_us_max"] is not None]
     out["watchdog_us_max"] = max(trips) if trips else None
     out["packets"] = sum(r["frames"] for r in every)
@@ -254,33 +265,44 @@ def _say(text):
     print(text, file=sys.stderr, flush=True)
 
 
+#: Written next to ``system.json``: every run's own figures, and the plot.
+RUNS_FILE = "system_runs.json"
+FIGURE = "system_delays.png"
+
+
 def measure(quick):
     from concurrent.futures import ThreadPoolExecutor
 
+    from .. import BUILD
+    from ..plots import save
+    from ..plots.system import delays
     from ..progress import bar
 
     frames = FRAMES[quick]
-    fault = FAULTS[quick]
-    # by rate, so that the two workers compile two different designs at first
-    jobs = [dict(bit_rate=rate, mode=mode, frames=frames, ber=BER) for rate in RATES for mode in MODES]
-    jobs.insert(5, dict(bit_rate=FAULT_RATE, mode="sync", **fault))
+    # by mode, so that the two workers build two different designs at a time
+    jobs = [dict(bit_rate=rate, mode=mode, frames=frames) for mode in MODES for rate in RATES]
+    jobs.append(dict(LOSS, frames=LOSS_FRAMES[quick]))
+    jobs.append(dict(bit_rate=FAULT_RATE, mode="sync", **FAULTS[quick]))
     t0 = time.perf_counter()
-    _say(f"bench system: {len(jobs) - 1} runs of {frames} frames (4 rates x sync/free, BER {BER:g}) and "
-         f"a fault scenario of {fault['frames']} frames, two at a time; each rate's design is emitted and "
-         f"compiled once (Verilator, about a minute each, then cached in build/sim/)")
+    _say(f"bench system: {len(jobs) - 2} delay runs of {frames} frames (4 rates x sync/free, clean channel), "
+         f"a loss run ({LOSS_FRAMES[quick]} frames, BER {LOSS['ber']:g}) and a fault scenario "
+         f"({FAULTS[quick]['frames']} frames), two at a time; each rate's design is emitted and built once "
+         f"(Verilator: 1-2 min each, then cached in build/sim/)")
     lock = threading.Lock()
     done = {}
     failures = []
     with bar(sum(j["frames"] for j in jobs), "bench system", unit="frame") as b:
         def one(i, job):
-            name = f"{job['bit_rate'] / 1e6:.3f} Mbit/s {job['mode']}{' faults' if job.get('faults') else ''}"
+            name = (f"{job['bit_rate'] / 1e6:.3f} Mbit/s {job['mode']}"
+                    f"{' faults' if job.get('faults') else ''}{' BER %g' % job['ber'] if job.get('ber') else ''}")
             phases = {}
 
             def follow(phase, k):
                 with lock:
                     if phases.get("last") != phase:
                         phases["last"] = phase
-                        _say(f"  [{i}/{len(jobs)}] {name}: {phase} (t = {time.perf_counter() - t0:.0f} s)")
+                        b.write(f"  [{i}/{len(jobs)}] {name}: {phase} (t = {time.perf_counter() - t0:.0f} s)",
+                                file=sys.stderr)
                     b.update(k - done.get(i, 0))
                     done[i] = k
 
@@ -288,7 +310,7 @@ def measure(quick):
                 return run(on_progress=follow, **job)
             except RunFailed as e:
                 with lock:
-                    _say(f"  [{i}/{len(jobs)}] {name}: FAILED {e}")
+                    b.write(f"  [{i}/{len(jobs)}] {name}: FAILED {e}", file=sys.stderr)
                     failures.append(str(e))
                 return None
 
@@ -296,7 +318,11 @@ def measure(quick):
             results = list(pool.map(one, range(1, len(jobs) + 1), jobs))
     if failures:
         raise RuntimeError(f"{len(failures)} system run(s) failed, nothing written: " + "; ".join(failures))
-    f = results.pop(5)
-    out = figures(results, f)
+    out = figures(results[:-2], extra=results[-2:])
+    folder = BUILD / "bench"
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / RUNS_FILE).write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
+    save(delays(out), folder / FIGURE)
     print(table(out), flush=True)
+    print(f"  every run's figures: build/bench/{RUNS_FILE}; plot: build/bench/{FIGURE}", flush=True)
     return out
