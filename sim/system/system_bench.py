@@ -44,7 +44,8 @@ Parameters (:func:`sim.harness.params`): ``bit_rate`` (the build's), ``mode``
 (``sync`` or ``free``), ``frames``, ``control_hz``, ``ber``, ``burst``,
 ``jitter_ps``, ``ppm`` ([ground, platform]), ``settle_frames`` (4), ``progress`` (a file: a line ``k frames`` every 10 frames), ``faults`` (list of
 ``{"kind": "stuck"|"garbage", "direction": "down"|"up", "frame": k,
-"frames": n}``), ``seed``, ``result`` (a JSON file for the figures).
+"frames": n}`` or ``{"kind": "restart", "frame": k, "at_us": t}``: the ground design
+reset ``t`` after frame ``k`` starts, mid-packet for t of 20-90 us), ``seed``, ``result`` (a JSON file for the figures).
 """
 
 import json
@@ -200,11 +201,25 @@ class System:
         self.down = Channel(dut.ground__radio__tx, dut.platform__radio__rx, BIT_RATE, seed=SEED, **kw).start()
         self.up = Channel(dut.platform__radio__tx, dut.ground__radio__rx, BIT_RATE, seed=SEED + 1,
                           **kw).start()
+        self.restarts = []      # ground cycles: the first out of each restart's reset
         for f in FAULTS:
-            ch = self.down if f["direction"] == "down" else self.up
             start = self.first_frame_ps + f["frame"] * self.control_ps
+            if f["kind"] == "restart":
+                cocotb.start_soon(self._restart(start + round(f.get("at_us", 0) * 1e6)))
+                continue
+            ch = self.down if f["direction"] == "down" else self.up
             length = f["frames"] * self.control_ps
             (ch.stuck if f["kind"] == "stuck" else ch.garbage)(start, length)
+
+    async def _restart(self, t_ps):
+        """Reset the ground design (its transmitter mid-packet, its counters,
+        its registers) from ``t_ps`` for 3 cycles, as the harness resets."""
+        c = ground_cycle(self, t_ps) + 1
+        await self.gb.at_cycle(c)
+        self.dut.rst_ground.value = 1
+        await self.gb.at_cycle(c + 3, offset_ns=0.001)
+        self.dut.rst_ground.value = 0
+        self.restarts.append(c + 3)
 
     async def controller(self):
         """One SPI frame per control period, on the controller's own time base."""
@@ -260,6 +275,28 @@ SKEW = (0.15, -0.1)
 def count_range(x):
     """The counts a decoder may hold having seen true positions ``x`` (the lines' skew)."""
     return range(int(np.floor(x.min() + min(SKEW))), int(np.floor(x.max() + max(SKEW))) + 1)
+
+
+class Packets:
+    """Packets a receiver took: ``packet_cycles``, ``payloads`` (as ``RxTrace``)."""
+
+    def __init__(self, cycles, payloads):
+        self.packet_cycles, self.payloads = np.asarray(cycles, np.int64), np.asarray(payloads, np.uint64)
+
+
+def ground_uplink(sysm, n):
+    """The host receiver model on the ground's line up to cycle ``n``, started
+    again after each restart of the ground design (its receiver is reset with it)."""
+    line = sysm.rec["ground_rx"].line(n)
+    bounds = [0] + sysm.restarts + [n]
+    cycles, payloads = [], []
+    for lo, hi in zip(bounds, bounds[1:]):
+        # a restart's reset began 3 cycles before its first cycle out of reset
+        end = hi - 3 if hi != n else n
+        tr = Receiver(CLK_HZ, BIT_RATE, 1).run(line[lo:end])
+        cycles += [lo + int(c) for c in tr.packet_cycles]
+        payloads += [int(p) for p in tr.payloads]
+    return Packets(cycles, payloads)
 
 
 def analyse(sysm):
@@ -372,7 +409,7 @@ def analyse(sysm):
                 break
 
     # --- uplink as the ground took it, and read at the ground port
-    up = Receiver(CLK_HZ, BIT_RATE, 1).run(sysm.rec["ground_rx"].line(n_g))
+    up = ground_uplink(sysm, n_g)
     up_c = {int(c): unpack(UPLINK, int(p)) for c, p in zip(up.packet_cycles.tolist(), up.payloads.tolist())}
     readable = {}                               # ground valid cycle -> uplink fields
     for f in frames:
@@ -430,15 +467,47 @@ def analyse(sysm):
                 plat_stats=plat_stats)
 
 
+def check_faults(sysm, r):
+    """Each fault: the ground side reports it while it lasts, and the link comes
+    back by itself (the frames after it reach the DAC and are answered).
+    Returns, per fault, the first frame after it whose currents reached the DAC."""
+    frames = {f["k"]: f for f in sysm.frames}
+    steady = steady_frames()
+    out = []
+    timeout_us = WATCHDOG_PACKETS * PACKET_BITS * 1e6 / BIT_RATE
+    for f in FAULTS:
+        k0 = f["frame"]
+        k1 = k0 + f.get("frames", 1)
+        during = [frames[k]["parsed"] for k in range(k0, k1) if k in frames]
+        if f["kind"] != "restart" and f["frames"] * 1e6 / CONTROL_HZ > 2 * timeout_us:
+            if f["direction"] == "down":
+                # the platform's watchdog trips; its uplink says so
+                assert any(p["watchdog"] for p in during), f"{f}: no frame read the watchdog bit"
+            else:
+                # no uplink: its age grows past the ground's timeout
+                assert any(p["age_us"] is not None and p["age_us"] > timeout_us for p in during), \
+                    f"{f}: the uplink's age never passed {timeout_us:.0f} us: {[p['age_us'] for p in during]}"
+        back = [k for k in range(k1, FRAMES) if k in r["dac_delay"] and k in r["loop"]]
+        # on a noisy channel a frame may be lost to bit errors as any other
+        noisy = BER > 0 or BURST
+        assert back and back[0] <= k1 + SETTLE + 3 * noisy, f"{f}: the link did not come back (frames {back[:3]})"
+        after = [k for k in range(k1 + SETTLE, FRAMES) if k in steady]   # not in another fault
+        lost = [k for k in after if k not in r["dac_delay"] or k not in r["loop"]]
+        assert noisy or not lost, f"{f}: frames after it lost: {lost}"
+        out.append(back[0])
+    return out
+
+
 def steady_frames():
     """The frames the delay figures count: not the first :data:`SETTLE`, nor
-    those from a fault's start to :data:`SETTLE` frames after its end. (With
+    those from the one before a fault to :data:`SETTLE` frames after its end. (With
     the motors off, the platform sends back to back; the first downlink
     packet's uplink then waits for the line, up to a packet, and the next
     few catch up: a start-up transient, reported apart.)"""
     out = set(range(SETTLE, FRAMES))
     for f in FAULTS:
-        out -= set(range(f["frame"], f["frame"] + f["frames"] + SETTLE + 1))
+        # from the frame before it (its answer may be in flight) to SETTLE after
+        out -= set(range(f["frame"] - 1, f["frame"] + f.get("frames", 1) + SETTLE + 1))
     return out
 
 
@@ -477,10 +546,13 @@ async def system(dut):
     # the line up to the read (packets still arrive while it runs, free-running)
     names = ("start_seen", "ok", "corrected", "ecc", "code", "crc")
     got = {k: ground_counters[f"rx_{k}"] for k in names}
-    lo, hi = (Receiver(CLK_HZ, BIT_RATE, 1).run(s.rec["ground_rx"].line(c)).stats for c in (read_from, read_to))
+    since = max(s.restarts, default=0)        # the counters start again at a restart
+    lo, hi = (Receiver(CLK_HZ, BIT_RATE, 1).run(s.rec["ground_rx"].line(c)[since:]).stats
+              for c in (read_from, read_to))
     assert all(lo[k] <= got[k] <= hi[k] for k in names), \
         f"ground link counters {got}, host model {lo} .. {hi} during the read"
     up = r["up"]
+    recovered = check_faults(s, r)
     result = {
         "mode": MODE, "bit_rate": BIT_RATE, "frames": FRAMES, "control_hz": CONTROL_HZ, "ber": BER,
         "ppm": PPM, "settle_frames": SETTLE, "steady_frames": len(steady),
@@ -493,7 +565,7 @@ async def system(dut):
         "packets": FRAMES, "down_taken": len(r["down"].payloads), "up_taken": len(up.payloads),
         "answered": len(r["loop"]), "answers_read": len(r["read_loop"]), "undetected": r["undetected"], "garbage_enables": r["garbage_enables"],
         "watchdog_us_max": max(r["watchdog_us"], default=None), "dac_updates": r["updates"],
-        "errors_injected": [s.down.errors, s.up.errors], "config": str(config),
+        "errors_injected": [s.down.errors, s.up.errors], "faults": FAULTS, "recovered": recovered, "config": str(config),
         "platform_counters": r["plat_stats"], "ground_counters": got,
     }
     figures(dut, **result)

@@ -24,3 +24,44 @@ def test_synchronised_loop_delay_is_two_packets_and_its_jitter_a_few_cycles(tmp_
     assert loop["max"] - loop["min"] <= 4 * CYCLE_US, loop
     assert r["dac_delay_us"]["n"] == loop["n"]
     assert r["undetected"] == 0 and r["garbage_enables"] == 0
+
+
+#: The CI sample: a few hundred control periods (200 at 10 kHz, 20 ms) at
+#: BER 1e-3 both ways, crystals 200 ppm apart, and every fault of issue 12.
+FAULTS = [
+    {"kind": "stuck", "direction": "down", "frame": 40, "frames": 12},     # link lost mid-move
+    {"kind": "garbage", "direction": "down", "frame": 70, "frames": 3},
+    {"kind": "garbage", "direction": "up", "frame": 90, "frames": 3},
+    {"kind": "stuck", "direction": "up", "frame": 110, "frames": 12, "level": 1},   # a stuck radio
+    {"kind": "restart", "frame": 150, "at_us": 40},                        # the transmitter, mid-packet
+]
+
+
+def test_a_noisy_link_with_faults_never_enables_a_motor_it_should_not(tmp_path):
+    """Every DAC word is one the host models give for a packet the platform
+    took (none from garbage), every packet taken is one the controller sent,
+    the motors are off within the watchdog time of each outage, the ground
+    side shows each fault (the watchdog bit, the uplink's age) and the link
+    comes back by itself; the delays of the frames away from the faults stay
+    those of the clean channel."""
+    r = run(tmp_path, mode="sync", frames=200, control_hz=10_000.0, ber=1e-3, ppm=[100.0, -100.0],
+            faults=FAULTS)
+    assert r["undetected"] == 0 and r["garbage_enables"] == 0
+    assert sum(r["errors_injected"]) >= 10                  # the channel did corrupt the lines
+    stats = r["platform_counters"]
+    assert stats["corrected"] + stats["code"] + stats["crc"] + stats["ecc"] > 0
+    # watchdog: 8 packet periods, plus the commutator's round and two DAC loops (docs/watchdog.md)
+    assert 8 * 123 * BIT_US <= r["watchdog_us_max"] <= 8 * 123 * BIT_US + (1 + 330 + 2 * 158 + 8) * CYCLE_US
+    assert len(r["recovered"]) == len(FAULTS)
+    loop = r["loop_delay_us"]
+    assert loop["n"] >= 0.8 * r["steady_frames"]
+    assert abs(loop["mean"] / (2 * 107 * BIT_US) - 1) <= 0.02, loop
+    # A bit error the receiver survives (corrected, or in an idle stretch) can
+    # move its recovered bit clock, and so a packet's valid cycle or the
+    # uplink's start, by up to half a bit: the noisy jitter is within a bit
+    # time, and nearly every frame within the clean channel's 4 cycles.
+    assert loop["max"] - loop["min"] <= BIT_US, loop
+    delays = sorted(r["loop_delay_by_frame_us"].values())
+    median = delays[len(delays) // 2]
+    near = [d for d in delays if abs(d - median) <= 4 * CYCLE_US]
+    assert len(near) >= 0.95 * loop["n"], (median, delays[:3], delays[-3:])
