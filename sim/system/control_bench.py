@@ -122,9 +122,11 @@ def controller_design():
 class Motor2Dac:
     """Motor 2's phase setpoints (``u``, ``v``: DAC 1's channels B and C) as the
     AD5754R would take them off the pins: each frame's first 8 bits name its
-    register and channel, and only DAC-register frames of B and C are read on
-    (a third of the SCLK edges the full two-chip model decodes: the run's
-    largest cost). ``input``: the two input registers, signed."""
+    register and channel, and only DAC-register frames of B and C are read on.
+    One lane, plain edge waits and channel A's frames cut after 8 bits: the
+    run takes half the time it takes with the full two-chip model
+    (``sim.motion.spi_devices.AD5754RPair``), whose SCLK edges were its
+    largest cost. ``input``: the two input registers, signed."""
 
     def __init__(self, dut):
         self.dut = dut
@@ -399,8 +401,11 @@ def start_frame():
     return int(math.ceil(MOVE.dwell * CONTROL_HZ))
 
 
-def compare(raw):
-    """The figures: gateware against the host model (predicted and replayed times)."""
+def compare(raw, schedule=spiloop.schedule):
+    """The figures: gateware against the host model (predicted and replayed times).
+
+    ``schedule``: the host model's prediction (:func:`spiloop.schedule`, or a
+    mutant of it, :data:`MUTANTS`)."""
     ground = clock_of(raw["pg"], raw["t0_ground"])
     platform = clock_of(raw["pp"], raw["t0_platform"])
     frames = raw["frames"]
@@ -408,7 +413,7 @@ def compare(raw):
     design = controller_design()
     gw, ambiguous = measured_timings(raw)
     cs = np.array([f["cs_fall"] for f in frames]) * 1e-12
-    pred = spiloop.schedule(cs, ground, platform, BIT_RATE, uplink_lead=UPLINK_LEAD,
+    pred = schedule(cs, ground, platform, BIT_RATE, uplink_lead=UPLINK_LEAD,
                             counts_per_period=COUNTS, motor=MOTOR, channel_delay=CHANNEL_DELAY)
     enc = ENCODER_CYCLES / platform.actual_hz
     host = spiloop.run(PLANT, design, CONTROL_HZ, reference, pred, theta0=THETA0, encoder_latency=enc)
@@ -492,6 +497,23 @@ def compare(raw):
     }
 
 
+def _lead_16(*args, **kw):
+    """The platform's uplink lead taken as 16 bits (it is 15)."""
+    return spiloop.schedule(*args, **{**kw, "uplink_lead": 16})
+
+
+def _output_in_reading_frame(*args, **kw):
+    """Each output sent in the frame that read its position (impossible: it is a sample later)."""
+    t = spiloop.schedule(*args, **kw)
+    return spiloop.Timings(t.sample, t.up_latch, t.up_valid, np.concatenate([[np.nan], t.apply[:-1]]),
+                           t.down_valid, t.up_trigger)
+
+
+#: Wrong host models that the comparison must tell from the gateware.
+MUTANTS = {"lead_16": _lead_16, "output_in_reading_frame": _output_in_reading_frame}
+MUTANT_KEYS = ("delay_sample_to_applied_diff_cycles", "delay_latched_to_read_diff_cycles", "error_diff_counts")
+
+
 @cocotb.test()
 async def control_loop(dut):
     """The loop over the gateware, then the host model's comparison, to ``result``."""
@@ -515,6 +537,10 @@ async def control_loop(dut):
         with open(P["raw"], "w") as fh:
             json.dump(raw, fh)
     result = compare(raw)
+    result["mutants"] = {}
+    for name, schedule in MUTANTS.items():
+        m = compare(raw, schedule)
+        result["mutants"][name] = {k: m[k] for k in MUTANT_KEYS}
     dut._log.info("FIGURES " + json.dumps({k: v for k, v in result.items() if k != "error_trace_counts"},
                                           sort_keys=True))
     if P.get("result"):

@@ -27,19 +27,36 @@ def run(tmp_path, **params):
 def test_host_model_and_gateware_agree_on_delays_and_error_trace(tmp_path):
     """Sync mode, one SPI frame per 8 kHz sample, +-10 ppm crystals, a clean
     channel. Per sample after the first dwell: the delay from the sample to the
-    DAC update with its current is the host model's to the cycle (1 allowed),
+    DAC update with its current is the host model's to the cycle (1 allowed);
     the delay from the uplink latch to the read within 5 cycles (the host's
-    link latency is a fixed 106.5 bit times where each receiver decides on
-    its own 16x sample grid), and the error trace within 2 encoder counts of the host's while
-    the error itself peaks at tens of counts."""
+    link latency is a fixed 106.5 bit times + 8 cycles, where each receiver
+    decides on its own 16x sample grid); the error trace within 2 encoder
+    counts of the host's (RMS 0.5 counts) while the error itself peaks at tens
+    of counts. A host model with a lead of 16 bits (the platform has 15)
+    misses the read delay by 15-18 cycles, one that sends each output in the
+    frame that read its position misses the applied delay by a frame and the
+    trace by 8 counts (RMS 4): the test holds both to fail."""
     r = run(tmp_path, frames=FRAMES, ppm=[10.0, -10.0])
     compared = FRAMES - r["delays_from_frame"]
     down, up = r["delay_sample_to_applied_diff_cycles"], r["delay_latched_to_read_diff_cycles"]
     # most samples' currents are identified in the DAC words (a repeated word is not)
     assert down["n"] >= 0.8 * compared, down
-    assert max(abs(down["min"]), abs(down["max"])) <= 1, down
+    assert worst(down) <= 1, down
     assert up["n"] >= compared - 1, up
-    assert max(abs(up["min"]), abs(up["max"])) <= 5, up
+    assert worst(up) <= 5, up
     assert r["peak_error_counts"] >= 20, r["peak_error_counts"]
-    assert r["error_diff_counts"]["max"] <= 2, r["error_diff_counts"]
+    assert agrees(r["error_diff_counts"]), r["error_diff_counts"]
     assert r["encoder_skips"] == 0 and r["watchdog_frames"] <= 8
+    # the tolerances tell a wrong host model from the gateware
+    lead, early = r["mutants"]["lead_16"], r["mutants"]["output_in_reading_frame"]
+    assert worst(lead["delay_latched_to_read_diff_cycles"]) > 5, lead
+    assert worst(early["delay_sample_to_applied_diff_cycles"]) > 1 and not agrees(early["error_diff_counts"]), early
+
+
+def worst(diff):
+    return max(abs(diff["min"]), abs(diff["max"]))
+
+
+def agrees(error_diff):
+    """The error trace's tolerance: 2 counts at any sample, 0.5 counts RMS."""
+    return error_diff["max"] <= 2 and error_diff["rms"] <= 0.5
