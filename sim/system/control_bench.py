@@ -511,7 +511,8 @@ def _output_in_reading_frame(*args, **kw):
 
 #: Wrong host models that the comparison must tell from the gateware.
 MUTANTS = {"lead_16": _lead_16, "output_in_reading_frame": _output_in_reading_frame}
-MUTANT_KEYS = ("delay_sample_to_applied_diff_cycles", "delay_latched_to_read_diff_cycles", "error_diff_counts")
+MUTANT_KEYS = ("delay_sample_to_applied_diff_cycles", "delay_latched_to_read_diff_cycles",
+               "error_diff_counts")
 
 
 @cocotb.test()

@@ -50,7 +50,8 @@ def test_host_model_and_gateware_agree_on_delays_and_error_trace(tmp_path):
     # the tolerances tell a wrong host model from the gateware
     lead, early = r["mutants"]["lead_16"], r["mutants"]["output_in_reading_frame"]
     assert worst(lead["delay_latched_to_read_diff_cycles"]) > 5, lead
-    assert worst(early["delay_sample_to_applied_diff_cycles"]) > 1 and not agrees(early["error_diff_counts"]), early
+    assert worst(early["delay_sample_to_applied_diff_cycles"]) > 1, early
+    assert not agrees(early["error_diff_counts"]), early
 
 
 def worst(diff):
