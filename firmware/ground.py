@@ -19,13 +19,15 @@
   downlink registers, ``tx_free`` sends back to back; ``source`` chooses
   the payload (SPI frame or registers). Free-running from the SPI frame,
   every packet carries the newest complete frame's payload, for
-  :data:`FRAME_HOLD` (1 ms) after it; later, with the enables cleared.
+  :data:`FRAME_HOLD` (1.32 ms) after it; later, with the enables cleared.
 - The newest valid uplink payload, its age in clock cycles and the link
   counters are readable over the UART and in every SPI frame; no valid
   uplink for ``uplink_timeout`` cycles raises ``uplink_lost``.
 - The CPT primary selector takes the platform position from the register
   map (a new word on each write of ``selector_x`` or ``selector_y``).
 """
+
+import math
 
 from amaranth import Cat, Module, Mux, Signal
 from amaranth.lib import wiring
@@ -47,8 +49,9 @@ from .signatures import PrimarySignature, RadioSignature, SPISignature
 __all__ = ["GroundDesign"]
 
 #: Free-running with the SPI frame's payload: a frame's payload goes out in
-#: every packet, its enables kept, for this long after its last bit (s); then
-#: with every enable cleared (the controller has stopped).
+#: every packet, its enables kept, for at least this long after its last bit
+#: (s; the next power of two cycles: 1.32 ms at 24.756 MHz); then with every
+#: enable cleared (the controller has stopped).
 FRAME_HOLD = 1e-3
 
 UARTSignature = wiring.Signature({"tx": Out(1), "rx": In(1)})
@@ -113,7 +116,7 @@ class GroundDesign(wiring.Component):
         m = Module()
         m.submodules.tx = tx = Transmitter(clk_hz=self.clk_hz, bit_rate=self.bit_rate, mode="triggered")
         m.submodules.rx = rx = Receiver(clk_hz=self.clk_hz, bit_rate=self.bit_rate)
-        m.submodules.spi = spi = SpiFrame(hold_cycles=round(FRAME_HOLD * self.clk_hz))
+        m.submodules.spi = spi = SpiFrame(hold_bits=max(1, math.ceil(math.log2(FRAME_HOLD * self.clk_hz))))
         m.submodules.regs = regs = RegisterFile(clk_hz=self.clk_hz, baud=self.baud)
 
         # pins

@@ -45,7 +45,8 @@ class SpiFrame(wiring.Component):
 
     Free-running (``free`` high: the transmitter sends back to back, not one
     packet per frame), every latch gets the newest complete frame's payload
-    as it is, while that frame's 64th bit is at most ``hold_cycles`` old;
+    as it is, while that frame's 64th bit is less than ``2**hold_bits``
+    cycles old;
     older (the controller has stopped), the substitute of it. A frame never
     counts as ``slow`` then. Change ``free`` between frames.
 
@@ -58,9 +59,10 @@ class SpiFrame(wiring.Component):
     counter_width : int, bits
         Width of ``frames``, ``slow`` and ``cut_short`` (at least 8: the
         status word carries their low 8 bits).
-    hold_cycles : int, cycles
-        Free-running: how long a frame's payload is sent with its enables
-        (default 24 756: 1 ms at the thesis' 24.756 MHz).
+    hold_bits : int
+        Free-running: a frame's payload is sent with its enables for
+        ``2**hold_bits`` cycles after its 64th bit (default 15: 32 768
+        cycles, 1.32 ms at the thesis' 24.756 MHz).
 
     Attributes
     ----------
@@ -85,9 +87,10 @@ class SpiFrame(wiring.Component):
         frames ended before their 64th bit (all wrap).
     """
 
-    def __init__(self, *, counter_width=16, hold_cycles=24_756):
+    def __init__(self, *, counter_width=16, hold_bits=15):
         self.counter_width = check_int(counter_width, "Counter width", minimum=8, maximum=64)
-        self.hold_cycles = check_int(hold_cycles, "Hold time", minimum=1, maximum=(1 << 32) - 1)
+        self.hold_bits = check_int(hold_bits, "Hold bits", minimum=1, maximum=32)
+        self.hold_cycles = 1 << hold_bits
         super().__init__({
             "cs_n": In(1), "sclk": In(1), "mosi": In(1), "miso": Out(1),
             "free": In(1), "trigger": Out(1),
@@ -153,27 +156,26 @@ class SpiFrame(wiring.Component):
         new = armed & complete
         done = bit & (count == DOWNLINK_BITS - 1)     # a frame's 64th bit
         m.d.comb += self.data.payload.eq(offer)
-        # cycles since the newest frame's 64th bit (saturating at the hold time)
-        hold = self.hold_cycles
-        since = Signal(range(hold + 1), init=hold)
+        # cycles since the newest frame's 64th bit, saturating at the hold
+        # time 2**hold_bits: its top bit is "stale" (a plain counter: a
+        # compare with an arbitrary hold time halved the core's Fmax)
+        since = Signal(self.hold_bits + 1, init=1 << self.hold_bits)
+        stale = since[-1]
         with m.If(done):
             m.d.sync += since.eq(0)
-        with m.Elif(since != hold):
+        with m.Elif(~stale):
             m.d.sync += since.eq(since + 1)
-        with m.If(self.free):
-            # the newest complete frame, until it is stale
-            with m.If(done):
-                m.d.sync += [sent.eq(shifted), offer.eq(shifted)]
-            with m.Elif(since == hold - 1):
-                m.d.sync += offer.eq(sent & ~SUBSTITUTE_CLEARS)
-        with m.Else():
-            after = Mux(latch & new, rx, sent) & ~SUBSTITUTE_CLEARS
-            with m.If(latch & new):
-                m.d.sync += sent.eq(rx)
-            with m.If(fall | latch):
-                m.d.sync += offer.eq(after)
-            with m.Elif(done & armed):
-                m.d.sync += offer.eq(shifted)
+        after = Mux(latch & new, rx, sent) & ~SUBSTITUTE_CLEARS
+        with m.If(latch & new):
+            m.d.sync += sent.eq(rx)
+        with m.If((fall | latch) & ~self.free):
+            m.d.sync += offer.eq(after)
+        with m.Elif(done & (armed | self.free)):
+            # free-running: the newest complete frame, whether or not a latch came
+            m.d.sync += offer.eq(shifted)
+        with m.Elif(self.free & stale):
+            # free-running, the frame is stale: its substitute
+            m.d.sync += offer.eq(offer & ~SUBSTITUTE_CLEARS)
         with m.If(fall):
             m.d.sync += armed.eq(1)
         with m.Elif(latch):

@@ -98,14 +98,15 @@ class SpiFrameModel:
     Parameters
     ----------
     counter_width : int, bits
-    hold_cycles : int, cycles
-        Free-running: a frame's payload is sent as it is while its 64th bit
-        is at most this old, then its substitute.
+    hold_bits : int
+        Free-running: a frame's payload is sent as it is for ``2**hold_bits``
+        cycles after its 64th bit, then its substitute.
     """
 
-    def __init__(self, *, counter_width=16, hold_cycles=24_756):
+    def __init__(self, *, counter_width=16, hold_bits=15):
         self.counter_width = check_int(counter_width, "Counter width", minimum=8, maximum=64)
-        self.hold_cycles = check_int(hold_cycles, "Hold time", minimum=1, maximum=(1 << 32) - 1)
+        self.hold_bits = check_int(hold_bits, "Hold bits", minimum=1, maximum=32)
+        self.hold_cycles = 1 << hold_bits
         # synchroniser stages (not reset, as in the gateware)
         self.cs_stages = [1, 1]
         self.sclk_stages = [0, 0]
@@ -154,20 +155,17 @@ class SpiFrameModel:
             self.cut_short = (self.cut_short + 1) & wrap
         done = bit and self.count == DOWNLINK_BITS - 1
         shifted = ((self.rx << 1) | sdi) & _MASK64
-        if free:
-            # the newest complete frame as it is, until it is stale
-            if done:
-                self.sent = self.offer = shifted
-            elif self.since == self.hold_cycles - 1:
-                self.offer = substitute(self.sent)
-        else:
+        after = substitute(self.rx if (latch and new) else self.sent)
+        if latch and new:
+            self.sent = self.rx
+        if (fall or latch) and not free:
             # one frame per packet: this frame's payload if complete, else the substitute
-            if latch and new:
-                self.sent = self.rx
-            if fall or latch:
-                self.offer = substitute(self.sent)
-            elif done and self.armed:
-                self.offer = shifted
+            self.offer = after
+        elif done and (self.armed or free):
+            self.offer = shifted
+        elif free and self.since == self.hold_cycles:
+            # free-running: the newest complete frame as it is, until it is stale
+            self.offer = substitute(self.offer)
         self.since = 0 if done else min(self.since + 1, self.hold_cycles)
 
         # MISO

@@ -65,8 +65,8 @@ def spi_frame_top(clk_hz=CLK_HZ, bit_rate=BIT_RATE):
     ({"counter_width": 7}, ValueError, "Counter width must be an integer in 8..64, not 7"),
     ({"counter_width": 16.0}, TypeError, "Counter width must be an integer in 8..64, not 16.0"),
     ({"counter_width": True}, TypeError, "Counter width must be an integer in 8..64, not True"),
-    ({"hold_cycles": 0}, ValueError, "Hold time must be an integer in 1..4294967295, not 0"),
-    ({"hold_cycles": 10.0}, TypeError, "Hold time must be an integer in 1..4294967295, not 10.0"),
+    ({"hold_bits": 0}, ValueError, "Hold bits must be an integer in 1..32, not 0"),
+    ({"hold_bits": 15.0}, TypeError, "Hold bits must be an integer in 1..32, not 15.0"),
 ])
 def test_bad_parameters_are_rejected_with_exact_messages(make, kwargs, exc, message):
     with pytest.raises(exc) as info:
