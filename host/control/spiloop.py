@@ -134,7 +134,7 @@ def schedule(cs_fall, ground, platform, bit_rate, *, uplink_lead, counts_per_per
     check_int(uplink_lead, "Uplink lead", minimum=0, maximum=PROTECTED_BITS)
     check_real(channel_delay, "Channel delay", minimum=0)
     cs_fall = np.asarray(cs_fall, dtype=np.float64)
-    fg, fp = ground.actual_hz, platform.actual_hz
+    fg = ground.actual_hz
     # the cycle in which CS_n falls, then the trigger's cycle and the latch
     trig = (np.floor((cs_fall - ground.phase) * fg + 1e-9) + TRIGGER_CYCLES).astype(np.int64)
     sample = ground.time(trig)

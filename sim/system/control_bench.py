@@ -8,7 +8,7 @@
         v
     ground design --downlink (sync: one packet per frame)--> platform design
         ^                                                      | commutator (motor 2)
-        +------------ uplink (timed off the downlink) ---------+ DACs (AD5754R models)
+        +------------ uplink (timed off the downlink) ---------+ DAC pins (motor 2 decoded)
                                                                | encoder 2 A/B <- arm
     arm (this bench): host.control.plant's rotary axis, integrated from
     the phase currents the DACs apply, its angle driving encoder 2 live
@@ -31,8 +31,9 @@ into the platform cycle after the crossing, each state held at least
 
 Parameters (:func:`sim.harness.params`): ``bit_rate`` (the build's),
 ``frames``, ``control_hz``, ``ppm`` ([ground, platform]), ``move``
-(``host.control.move.Move`` fields), ``progress`` (a file), ``result``
-(a JSON file).
+(``host.control.move.Move`` fields), ``progress`` (a file: a line ``k frames``
+every 10 frames), ``result`` (a JSON file for the figures), ``raw`` (a JSON
+file for the run's records, which :func:`compare` takes).
 """
 
 import json
@@ -56,8 +57,8 @@ from host.driver import spi as spiframe
 from host.link.packet import PACKET_BITS
 from host.link.receiver import Receiver
 from host.link.timer import packet_timer_strobes
-from host.motion.commutator import CommutatorModel
-from host.motion.dac import REG_DAC
+from host.motion.commutator import CommutatorModel, MultiCommutatorModel
+from host.motion.dac import REG_DAC, AD5754RInterfaceModel
 from sim.driver.transport import CocotbTransport
 from sim.firmware.common import Recorder
 from sim.ground.spi_master import SpiMaster
@@ -76,6 +77,9 @@ FRAME_BITS = 8 * spiframe.MIN_BYTES
 #: The loop's motor: the rotary arm (firmware/platform.py).
 MOTOR = 2
 COUNTS = tuple(MOTOR_COUNTS_PER_PERIOD)
+#: The commutator's round and the DAC interface's loop, cycles.
+COMM_ROUND = MultiCommutatorModel(COUNTS).cycles_per_update
+DAC_LOOP = AD5754RInterfaceModel().cycles_per_update
 #: The decoder's filter (4) plus one cycle for the asynchronous sampling.
 HOLD_CYCLES = 5
 #: The decoder's latency (sync 2 + filter 4 edges, docs/motion.md).
@@ -84,7 +88,7 @@ ENCODER_CYCLES = lt.ENCODER_LATENCY_CYCLES
 CHANNEL_DELAY = 1_001e-12
 #: ASSUMED short move (the study's move lasts 0.8 s, too long to simulate):
 #: 10 mrad out and back, 2 rad/s, 1000 rad/s^2, 1 ms dwells (18 ms). The
-#: acceleration (0.9 A of 15.3) makes an error of tens of counts to compare.
+#: acceleration (0.9 A of 15.3) makes an error of about 250 counts to compare.
 MOVE = Move(**P.get("move", {"stroke": 0.01, "speed": 2.0, "accel": 1000.0, "dwell": 1e-3}))
 #: The plant: host/control's arm with an ideal amplifier (bandwidth far
 #: above a clock cycle: the phase currents are the setpoints).
@@ -353,7 +357,8 @@ def measured_timings(raw):
     t_l = np.array([x[0] for x in ldac], dtype=np.int64)
     ch_c = np.array([c for c, _ in raw["changes"]])
     ch_n = np.array([n for _, n in raw["changes"]])
-    window = 330 + 158 + ENCODER_CYCLES + 8         # commutator round + DAC loop + decoder + margin
+    # a word's inputs are at most a commutator round, a DAC loop and the decoder old
+    window = COMM_ROUND + DAC_LOOP + ENCODER_CYCLES + 8
 
     def counts_before(t_ps):
         c = int((t_ps - raw["t0_platform"]) // raw["pp"])
@@ -364,7 +369,7 @@ def measured_timings(raw):
         return any(motor_words(amplitude, n) == words for n in counts)
 
     apply = np.full(len(frames), np.nan)
-    ambiguous = 0
+    unidentified = 0
     for k, f in enumerate(frames):
         prev = frames[k - 1]["sent"] if k else None
         j = int(np.searchsorted(t_l, f["cs_fall"]))
@@ -380,12 +385,12 @@ def measured_timings(raw):
                 break
             if new and old:
                 seen_both = True
-            if k + 1 < len(frames) and t > frames[k + 1]["cs_fall"] + 20 * 158 * raw["pp"]:
+            if k + 1 < len(frames) and t > frames[k + 1]["cs_fall"] + 20 * DAC_LOOP * raw["pp"]:
                 break
             j += 1
         if not math.isfinite(apply[k]):
-            ambiguous += 1
-    return spiloop.Timings(sample=sample, up_latch=up_latch, up_valid=up_valid, apply=apply), ambiguous
+            unidentified += 1
+    return spiloop.Timings(sample=sample, up_latch=up_latch, up_valid=up_valid, apply=apply), unidentified
 
 
 def line_of(changes, n):
@@ -411,10 +416,10 @@ def compare(raw, schedule=spiloop.schedule):
     frames = raw["frames"]
     res = PLANT.resolution
     design = controller_design()
-    gw, ambiguous = measured_timings(raw)
+    gw, unidentified = measured_timings(raw)
     cs = np.array([f["cs_fall"] for f in frames]) * 1e-12
-    pred = schedule(cs, ground, platform, BIT_RATE, uplink_lead=UPLINK_LEAD,
-                            counts_per_period=COUNTS, motor=MOTOR, channel_delay=CHANNEL_DELAY)
+    pred = schedule(cs, ground, platform, BIT_RATE, uplink_lead=UPLINK_LEAD, counts_per_period=COUNTS,
+                    motor=MOTOR, channel_delay=CHANNEL_DELAY)
     enc = ENCODER_CYCLES / platform.actual_hz
     host = spiloop.run(PLANT, design, CONTROL_HZ, reference, pred, theta0=THETA0, encoder_latency=enc)
     # the replay: the measured times, predicted where the words could not tell
@@ -478,7 +483,7 @@ def compare(raw, schedule=spiloop.schedule):
         "delays_from_frame": start_frame(),
         "delay_sample_to_applied_exact": int(np.count_nonzero(np.abs(dd) < 0.5)),
         "delay_latched_to_read_exact": int(np.count_nonzero(np.abs(du) < 0.5)),
-        "apply_unidentified": ambiguous,
+        "apply_unidentified": unidentified,
         "peak_error_counts": round(peak / res, 2), "peak_error_mrad": round(peak * 1e3, 4),
         "host_peak_error_counts": round(float(np.abs(host.error).max()) / res, 2),
         "error_diff_counts": {"max": round(float(np.abs(ediff_h).max()), 2),
