@@ -27,15 +27,16 @@ here at its defaults) with times scaled back to real time:
 - the primaries switched on and the times their enables fall and rise;
   a fall may lag the host's by the age of the position the selector holds
   (a write's sample time to its completion, plus the gap between writes),
-  and lead it by at most one host sample; a rise is a dead time after the fall;
+  and lead it by at most two host samples; a rise is a dead time after the fall;
 - at most one enable high at any time (every change of every enable pin is
   recorded, so every cycle is covered);
+- the energy the loads take in each dead window (which the hysteresis phase
+  does not move): the scenario's loads over the host's 30 ms window moved by
+  the lag measured (to one 50 us sample);
 - each hand-over's bus minimum within the range the host model allows for
   the two known differences: the hysteresis phase (a hand-over may begin
   anywhere in the 57.5-58.5 V band; the host's began at 58.06 V) and the lag
-  (the energy the scenario's loads take in a dead window shifted by up to the
-  lag bound); that energy itself, which the phase does not move, within its
-  range; the bus never below ``v_limit`` (53.1 V);
+  (any up to the lag bound); the bus never below ``v_limit`` (53.1 V);
 - each coil's mode leads its enable rising and lags it falling by the relay time;
 - the driver reads back the dead time the build has (30 ms / S in cycles).
 
@@ -200,7 +201,20 @@ def dead_windows(active, v):
     return out
 
 
-def analyse(lv, writes, config):
+class Checks:
+    """Every check of a run: the failed ones' messages, all reported at once."""
+
+    def __init__(self):
+        self.failed = []
+
+    def __call__(self, ok, message):
+        if not ok:
+            self.failed.append(message)
+        return ok
+
+
+def analyse(lv, writes, config, check):
+    """Every check of the run (failures to ``check``); returns the figures."""
     s, host = lv.scenario, lv.host
     dt = s.dt
     dead_cycles = int(round(DEAD_TIME * CLK_HZ))
@@ -218,8 +232,8 @@ def analyse(lv, writes, config):
     n = lv.samples
     host_v, host_active = host.bus.v[:n], host.bus.active[:n]
     host_changes = transitions(host.bus.t[:n] - dt, host_active)
-    assert [(a, b) for _, a, b in pin_changes] == [(a, b) for _, a, b in host_changes], \
-        f"primaries switched {pin_changes}, host scenario {host_changes}"
+    check([(a, b) for _, a, b in pin_changes] == [(a, b) for _, a, b in host_changes],
+          f"primaries switched {pin_changes}, host scenario {host_changes}")
     # --- how old the selector's position can be: each write samples the
     # trajectory at its start and takes effect at its end
     w = np.array(writes)                     # (t sampled, t done) real s, code
@@ -233,12 +247,14 @@ def analyse(lv, writes, config):
                           "delta_ms": delta * 1e3})
     for h_prev, h in zip(handovers, handovers[1:]):
         if h["kind"] == "off":
-            assert -2 * dt <= h["delta_ms"] * 1e-3 <= lag_bound, \
-                f"hand-over off at {h['bench_s']:.5f} s, host {h['host_s']:.5f} s (lag bound {lag_bound * 1e3:.2f} ms)"
+            check(-2 * dt <= h["delta_ms"] * 1e-3 <= lag_bound,
+                  f"hand-over off at {h['bench_s']:.5f} s, host {h['host_s']:.5f} s "
+                  f"(lag bound {lag_bound * 1e3:.2f} ms)")
         else:
             gap = h["bench_s"] - h_prev["bench_s"]
-            assert abs(gap - s.dead_time) <= 2 * S / CLK_HZ + 1e-9, \
-                f"primary {h['to']} on {gap * 1e3:.4f} ms after the last off, dead time {s.dead_time * 1e3} ms"
+            check(abs(gap - s.dead_time) <= 2 * S / CLK_HZ + 1e-9,
+                  f"primary {h['to']} on {gap * 1e3:.4f} ms after the last off, "
+                  f"dead time {s.dead_time * 1e3} ms")
             h["dead_time_ms"] = gap * 1e3
     # --- the relays: a coil's mode leads its enable rising and lags it falling by the relay time
     relay = []
@@ -259,48 +275,58 @@ def analyse(lv, writes, config):
             j = k
             while j < len(ev) and ev[j][2] & bit:
                 j += 1
-            assert j < len(ev), f"mode {bit:#x} still high at the end of the run"
+            if not check(j < len(ev), f"mode {bit:#x} still high at the end of the run"):
+                continue
             lead = lv.real(ev[j][0]) - lv.real(t)
         relay.append(lead * 1e3)
-        assert abs(lead - RELAY_TIME * S) <= 2 * cycle, \
-            f"coil mask {bit:#x}: mode {'leads' if rising else 'lags'} its enable by " \
-            f"{lead * 1e3:.4f} ms, relay time {RELAY_TIME * S * 1e3} ms"
+        check(abs(lead - s.relay_time) <= 2 * cycle,
+              f"coil mask {bit:#x}: mode {'leads' if rising else 'lags'} its enable by "
+              f"{lead * 1e3:.4f} ms, relay time {s.relay_time * 1e3} ms")
     first = handovers[0]
-    assert first["kind"] == "on" and abs(first["delta_ms"]) <= 2 * dt * 1e3, first
+    check(first["kind"] == "on" and abs(first["delta_ms"]) <= 2 * dt * 1e3,
+          f"start-up: {first}")
     # --- the bus
     v = np.array(lv.bus.trace["v"])
     act = np.array(lv.bus.trace["active"])
     drops = dead_windows(act, v)
     host_drops = dead_windows(host_active, host_v)
     v_min, host_min = float(v.min()), float(host_v.min())
-    assert not lv.overlaps, f"two primaries enabled at once at {lv.overlaps[:5]} ps"
-    assert v_min >= s.v_limit, f"bus at {v_min:.3f} V, below the {s.v_limit} V limit"
-    assert config["dead_time"] == dead_cycles, (config, dead_cycles)
-    assert not lv.adc.errors, lv.adc.errors[:3]
-    # What the minimum may be from the two known differences alone: the
-    # hysteresis phase (a hand-over may start anywhere in the band) and the
-    # lag (the dead window shifted by -2 dt .. lag_bound over the scenario's
-    # loads). The energy the loads take in the window depends on the lag only.
+    check(not lv.overlaps, f"two primaries enabled at once at {lv.overlaps[:5]} ps")
+    check(v_min >= s.v_limit, f"bus at {v_min:.3f} V, below the {s.v_limit} V limit")
+    check(config["dead_time"] == dead_cycles,
+          f"the driver reads a dead time of {config['dead_time']} cycles, the build's {dead_cycles}")
+    check(not lv.adc.errors, f"ADC timing: {lv.adc.errors[:3]}")
+    # The energy the loads take in a dead window is the scenario's loads
+    # summed over it: over the host's 30 ms window moved by the lag measured
+    # above (the bench reads the pins on the 50 us grid: the shift rounded
+    # either way, one sample more or not). The hysteresis phase does not move
+    # it. The minimum also depends on where in the band the hand-over began:
+    # its range is that of a start anywhere in the band with any lag up to
+    # lag_bound.
     loads = lv.plant.loads
     window = int(round(s.dead_time / dt))
     energy = [0.5 * s.capacitance * (a * a - b * b) for a, b in drops]
     host_energy = [0.5 * s.capacitance * (a * a - b * b) for a, b in host_drops]
+    check(len(drops) == len(host_drops), f"dead windows {drops}, host scenario {host_drops}")
+    offs = [h for h in handovers if h["kind"] == "off"]
     spans = []
-    assert len(drops) == len(host_drops), (drops, host_drops)
-    for (i0, _), (_, b_min), e_bench in zip(host.dead_windows, drops, energy):
+    for (i0, _), (_, b_min), e_bench, h in zip(host.dead_windows, drops, energy, offs):
         shifts = range(i0 - 2, min(n - window, i0 + int(np.ceil(lag_bound / dt))) + 1)
         if not shifts:                                # a run cut short (``until_s``)
             continue
         e = [float(np.sum(loads[j:j + window]) * dt) for j in shifts]
-        # the bench's window may hold one sample more (pins read on the 50 us grid)
-        e_lo, e_hi = min(e) - float(loads.max()) * dt, max(e) + float(loads.max()) * dt
-        v_lo = float(np.sqrt(s.v_low ** 2 - 2 * e_hi / s.capacitance))
-        v_hi = float(np.sqrt(s.v_high ** 2 - 2 * e_lo / s.capacitance))
-        spans.append({"energy_j": [e_lo, e_hi], "min_v": [v_lo, v_hi]})
-        assert e_lo <= e_bench <= e_hi, \
-            f"the loads took {e_bench:.4f} J in a dead window, the scenario's {e_lo:.4f}..{e_hi:.4f} J"
-        assert v_lo <= b_min <= v_hi, \
-            f"hand-over minimum {b_min:.3f} V, the host model's range {v_lo:.3f}..{v_hi:.3f} V"
+        v_lo = float(np.sqrt(s.v_low ** 2 - 2 * max(e) / s.capacitance))
+        v_hi = float(np.sqrt(s.v_high ** 2 - 2 * min(e) / s.capacitance))
+        lag = h["delta_ms"] * 1e-3 / dt
+        at = [float(np.sum(loads[i0 + j:i0 + j + w]) * dt)
+              for j in {int(np.floor(lag)), int(np.ceil(lag))} for w in (window, window + 1)]
+        spans.append({"energy_at_lag_j": [min(at), max(at)], "energy_any_lag_j": [min(e), max(e)],
+                      "min_v": [v_lo, v_hi]})
+        check(min(at) - 1e-9 <= e_bench <= max(at) + 1e-9,
+              f"the loads took {e_bench:.4f} J in a dead window, the scenario's "
+              f"{min(at):.4f}..{max(at):.4f} J over its window moved by the lag")
+        check(v_lo <= b_min <= v_hi,
+              f"hand-over minimum {b_min:.3f} V, the host model's range {v_lo:.3f}..{v_hi:.3f} V")
     short = np.array(lv.bus.trace["short"], int)
     runs = np.diff(np.nonzero(np.diff(short))[0]) * dt
     return {
@@ -355,13 +381,16 @@ async def levels(dut):
     integrate = cocotb.start_soon(lv.integrate())
     config, writes = await bridge(move)(lv.transport)
     await integrate
-    r = analyse(lv, writes, config)
-    result = {"compression": S, "clk_hz": CLK_HZ, "selector_times_s": [DEAD_TIME, RELAY_TIME],
+    check = Checks()
+    r = analyse(lv, writes, config, check)
+    result = {"compression": S, "clk_hz": CLK_HZ,
+              "selector_times_s": [DEAD_TIME, RELAY_TIME],
               "adc_sample_period": ADC_PERIOD, "baud": BAUD, "adc_sample_real_us": ADC_PERIOD / CLK_HZ * S * 1e6,
               "duration_s": duration, "sim_ms": (get_sim_time("ps") - lv.t0) * 1e-9,
               "v_limit": lv.scenario.v_limit,
-              "wall_s": time.monotonic() - wall, **r}
+              "wall_s": time.monotonic() - wall, **r, "failed": check.failed}
     figures(dut, **result)
     if P.get("result"):
         with open(P["result"], "w") as fh:
             json.dump(result, fh, indent=1, sort_keys=True)
+    assert not check.failed, "\n".join(check.failed)

@@ -23,22 +23,25 @@ SELECTOR_TIMES = (30e-3 / COMPRESSION, 5e-3 / COMPRESSION)
 BAUD = 6_000_000
 
 
-def run_levels(tmp_path, **params):
-    """One compressed run of the scenario through both designs; its figures."""
+def run_levels(tmp_path, selector_times=SELECTOR_TIMES, **params):
+    """One compressed run of the scenario through both designs; its figures.
+
+    ``selector_times`` (s): the build's, for a mutant (the host scenario keeps 30 ms / 5 ms).
+    """
     from firmware.system import SystemTop
 
     result = (tmp_path / "cpt-levels.json").resolve()     # the simulator runs elsewhere
 
     def design():
-        return SystemTop(clk_hz=CLK_HZ, ground={"selector": True, "selector_times": SELECTOR_TIMES,
+        return SystemTop(clk_hz=CLK_HZ, ground={"selector": True, "selector_times": selector_times,
                                                     "baud": BAUD},
                          platform={"adc_sample_period": ADC_SAMPLE_PERIOD})
 
     run_bench("system_cpt", design, "sim.system.cpt_bench",
-              params={"clk_hz": CLK_HZ, "compression": COMPRESSION, "selector_times": SELECTOR_TIMES,
+              params={"clk_hz": CLK_HZ, "compression": COMPRESSION, "selector_times": selector_times,
                       "adc_sample_period": ADC_SAMPLE_PERIOD, "baud": BAUD,
                       "result": str(result), **params},
-              key=("system_cpt", CLK_HZ, COMPRESSION, ADC_SAMPLE_PERIOD, BAUD))
+              key=("system_cpt", CLK_HZ, COMPRESSION, ADC_SAMPLE_PERIOD, BAUD, tuple(selector_times)))
     return json.loads(result.read_text())
 
 
@@ -103,8 +106,8 @@ def test_long_stroke_hands_over_as_the_host_scenario_through_both_designs(tmp_pa
     times (a fall no later than the position's age allows, a rise a dead time
     after it), never two primaries on, each hand-over's bus minimum within the
     range the host model gives for the hysteresis phase and the lag, the
-    energy the loads take in it within the range the lag gives, the bus never
-    below 53.1 V."""
+    energy the loads take in it the scenario's over the host's window moved by
+    that lag, the bus never below 53.1 V."""
     r = run_levels(tmp_path)
     h = r["handovers"]
     # the start-up dead time, then 86 (index 1) -> right-hand coil (4) -> 86
@@ -120,7 +123,8 @@ def test_long_stroke_hands_over_as_the_host_scenario_through_both_designs(tmp_pa
     assert r["min_bus_v"] >= r["v_limit"] == 53.1
     for (v0, v_min), e, span in zip(r["handover_drops_v"], r["deadtime_energy_j"], r["handover_ranges"]):
         assert span["min_v"][0] <= v_min <= span["min_v"][1], (v_min, span)
-        assert span["energy_j"][0] <= e <= span["energy_j"][1], (e, span)
+        assert span["energy_at_lag_j"][0] - 1e-9 <= e <= span["energy_at_lag_j"][1] + 1e-9, (e, span)
+    assert r["failed"] == []
     assert len(r["handover_ranges"]) == 2
     # the deepest drop is the first hand-over's, on the beam's peak acceleration (the host's too)
     assert r["min_bus_v"] == pytest.approx(r["handover_drops_v"][0][1], abs=1e-3)
