@@ -31,7 +31,8 @@
   downlink packet has :data:`UPLINK_LEAD` (15) bits to go, so its START is
   on the air while the downlink ends and its late latch samples the
   positions one bit time after the downlink packet is valid, as the new
-  setpoints take effect; while the watchdog holds the motors off (no
+  setpoints take effect (if the last uplink packet is still on the line,
+  as soon as it ends); while the watchdog holds the motors off (no
   downlink to time from), packets go back to back so that the ground hears
   it. ``"free"``: always back to back.
 """
@@ -178,7 +179,23 @@ class PlatformDesign(wiring.Component):
             # timed from the downlink; without one (the watchdog tripped) the
             # uplink runs back to back, so the ground still hears that the
             # motors are off
-            m.d.comb += tx.trigger.eq(timer.strobe | (wd.tripped & ~tx.busy))
+            # A strobe while the last timed uplink packet is still on the line
+            # (the downlink back to back, and this crystal the slower) is kept
+            # and starts the packet as soon as the line is free: dropped, it
+            # lost about a quarter of the uplink at +-50 ppm (found by the
+            # system bench, docs/system.md). A strobe during a filler packet
+            # (motors off) is dropped, as before: kept, it made every answer
+            # after an outage late until the link caught up.
+            pending = Signal()
+            filler = Signal()
+            timed = timer.strobe | pending
+            with m.If(timer.strobe & tx.busy & ~filler):
+                m.d.sync += pending.eq(1)
+            with m.Elif(~tx.busy):
+                m.d.sync += pending.eq(0)
+            m.d.comb += tx.trigger.eq((timed | wd.tripped) & ~tx.busy)
+            with m.If(tx.trigger & ~tx.busy):
+                m.d.sync += filler.eq(~timed)
 
         # CPT bus
         wiring.connect(m, adc.sample, buf.adc)

@@ -65,3 +65,19 @@ def test_a_noisy_link_with_faults_never_enables_a_motor_it_should_not(tmp_path):
     median = delays[len(delays) // 2]
     near = [d for d in delays if abs(d - median) <= 4 * CYCLE_US]
     assert len(near) >= 0.95 * loop["n"], (median, delays[:3], delays[-3:])
+
+
+def test_free_running_every_packet_carries_the_newest_frame_and_the_uplink_keeps_up(tmp_path):
+    """Free-running (the thesis' mode): the ground sends back to back with the
+    newest SPI frame (found by this bench: it sent the enables only once per
+    frame), the platform's uplink follows every downlink packet even from the
+    slower crystal (found by this bench: a quarter of them were lost), and the
+    delays spread over about one packet, as the thesis measured without
+    synchronisation."""
+    r = run(tmp_path, mode="free", frames=20, ppm=[50.0, -50.0])
+    assert r["undetected"] == 0 and r["garbage_enables"] == 0
+    assert r["up_taken"] >= r["down_taken"] - 1
+    assert r["loop_delay_us"]["n"] == r["dac_delay_us"]["n"] == r["steady_frames"]
+    packet_us = 123 * BIT_US
+    for d in (r["loop_delay_us"], r["dac_delay_us"]):
+        assert packet_us / 2 < d["max"] - d["min"] <= packet_us + 330 * CYCLE_US + 2 * 158 * CYCLE_US, d
