@@ -112,16 +112,17 @@ def test_long_stroke_hands_over_as_the_host_scenario_through_both_designs(tmp_pa
     h = r["handovers"]
     # the start-up dead time, then 86 (index 1) -> right-hand coil (4) -> 86
     assert [(x["from"], x["to"]) for x in h] == [(-1, 1), (1, -1), (-1, 4), (4, -1), (-1, 1)]
-    for x in h:
+    assert abs(h[0]["delta_ms"]) <= 0.1, h[0]          # start-up: two host samples
+    for x in h[1:]:
         if x["kind"] == "off":
             assert -0.1 <= x["delta_ms"] <= r["lag_bound_ms"], x
         else:
-            assert x.get("dead_time_ms", 30.0) == pytest.approx(30.0, abs=0.01), x
+            assert x["dead_time_ms"] == pytest.approx(30.0, abs=0.01), x
     assert r["lag_bound_ms"] < 8.0                    # 3.5 ms between writes, twice
     assert r["overlaps"] == 0 and r["pin_events"] >= 2 * len(h)
     assert all(abs(x - 5.0) <= 0.01 for x in r["relay_lead_ms"]), r["relay_lead_ms"]
     assert r["min_bus_v"] >= r["v_limit"] == 53.1
-    for (v0, v_min), e, span in zip(r["handover_drops_v"], r["deadtime_energy_j"], r["handover_ranges"]):
+    for (_, v_min), e, span in zip(r["handover_drops_v"], r["deadtime_energy_j"], r["handover_ranges"]):
         assert span["min_v"][0] <= v_min <= span["min_v"][1], (v_min, span)
         assert span["energy_at_lag_j"][0] - 1e-9 <= e <= span["energy_at_lag_j"][1] + 1e-9, (e, span)
     assert r["failed"] == []
