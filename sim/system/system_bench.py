@@ -31,6 +31,8 @@ What each run measures (``docs/system.md``):
 - ``dac_delay``: the end of a frame's setpoints (the SCLK edge that samples
   MOSI bit 63) to the first DAC update (LDAC falling) with that frame's
   currents;
+- ``encoder_delay``: an encoder edge (motor 0's count changing) to the
+  first uplink packet the ground takes that carries the new count;
 - ``loop_delay``: the same frame end to the moment the positions sampled in
   answer to it are readable at the ground port: the ground receiver's valid
   cycle, read from the pins (a later frame's MISO: its trigger cycle less the
@@ -462,7 +464,29 @@ def analyse(sysm):
                 if any(abs(v - c) <= 1 for v in readable):
                     read_loop[f["k"]] = loop[f["k"]]
                 break
+    # --- encoder edge to the position readable at the ground port (motor 0,
+    # moving up): the decoder's count reaches k where x crosses k - 0.15 (k
+    # odd: the A line) or k + 0.1 (k even: the B line), SKEW; the first uplink
+    # packet the ground takes with that count or more
+    encoder = []
+    x0 = sysm.x[0]
+    t_first = sysm.first_frame_ps
+    t_last = frames[-1]["rises"][63] if frames else t_first
+    up_pos = [(sysm.gb.t0 + c * pg, fields["position0"]) for c, fields in ups]
+    j = 0
+    for k in range(int(np.ceil(x0[0])), int(np.floor(x0[-1])) - 1):
+        threshold = k - SKEW[0] if k % 2 else k - SKEW[1]
+        c = int(np.searchsorted(x0, threshold))          # the first cycle the line has it
+        t_edge = sysm.pb.t0 + c * pp
+        if not t_first <= t_edge <= t_last:
+            continue
+        while j < len(up_pos) and up_pos[j][0] <= t_edge:
+            j += 1
+        seen = next((t for t, p in up_pos[j:] if p >= k), None)
+        if seen is not None and seen - t_edge < 4 * PACKET_BITS * bit_ps + sysm.control_ps:
+            encoder.append((seen - t_edge) / 1e6)
     return dict(down=down, up=up, dac_delay=dac_delay, loop=loop, read_loop=read_loop, undetected=undetected,
+                encoder=encoder,
                 garbage_enables=garbage_enables, watchdog_us=watchdog_us, updates=len(updates),
                 plat_stats=plat_stats)
 
@@ -560,6 +584,7 @@ async def system(dut):
         "loop_delay_us": stats(v for k, v in r["loop"].items() if k in steady),
         "loop_delay_read_us": stats(v for k, v in r["read_loop"].items() if k in steady),
         "loop_delay_transient_us": stats(v for k, v in r["loop"].items() if k not in steady),
+        "encoder_delay_us": stats(r["encoder"]),
         "loop_delay_by_frame_us": {str(k): round(v, 3) for k, v in sorted(r["loop"].items())},
         "dac_delay_by_frame_us": {str(k): round(v, 3) for k, v in sorted(r["dac_delay"].items())},
         "packets": FRAMES, "down_taken": len(r["down"].payloads), "up_taken": len(up.payloads),
