@@ -44,6 +44,7 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import Out
 
 from contract.checks import check_choice, check_int
+from contract.link import UPLINK_LEAD  # bits of the downlink to go when the uplink starts
 from contract.payload import DOWNLINK, MOTORS
 from hdl.cpt.cores import buffer_parameters
 from hdl.cpt.buffer import BufferController
@@ -61,15 +62,6 @@ from .payload import UplinkLayout
 from .signatures import ADCSignature, DACSignature, EncoderSignature, RadioSignature, SwitchSignature
 
 __all__ = ["PlatformDesign", "MOTOR_COUNTS_PER_PERIOD", "UPLINK_LEAD"]
-
-#: Bits of the downlink packet still to come when the uplink starts. 15, not
-#: the 16 of START: the uplink's late latch then falls one bit time after the
-#: downlink packet is valid (the receiver presents it 4 cycles after its last
-#: bit, and decides a bit half a bit after it begins), so the enables and the
-#: watchdog bit it sends are the ones that packet made; with 16 the latch fell
-#: 1-3 cycles before the packet was valid and they lagged one packet (found
-#: by the platform bench).
-UPLINK_LEAD = 15
 
 #: Motors 0 and 1: the linear motors of the beam; motor 2: the rotary arm
 #: (thesis table 5.1; pole pairs and pitch assumed, docs/motion.md).
