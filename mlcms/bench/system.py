@@ -12,8 +12,8 @@ Runs, two at a time: each thesis bit rate in both modes (``sync``: one
 packet per SPI frame, START at chip select; ``free``: the ground transmitter
 back to back with the latest SPI payload) on a clean channel, for the
 delays; a loss run at 1.28 Mbit/s, BER 1e-3, synchronised (the issue's CI
-sample); a fault scenario at 1.28 Mbit/s (a stuck downlink for 12 frames,
-then a garbage burst of 4 frames) for the watchdog. Every run's own figures
+sample); a fault scenario at 1.28 Mbit/s on the same channel (a stuck
+downlink for 14 frames, then a garbage burst of 4 frames) for the watchdog. Every run's own figures
 go to ``build/bench/system_runs.json``, the plot to
 ``build/bench/system_delays.png``.
 
@@ -56,14 +56,20 @@ FRAMES = {False: 100, True: 10}
 LOSS = dict(bit_rate=1_280_000, mode="sync", ber=1e-3)
 LOSS_FRAMES = {False: 300, True: 10}
 #: The fault scenario (full, quick): a stuck downlink long enough to trip
-#: the watchdog (8 packet periods: 769 us at 1.28 Mbit/s, 6.2 frames at 8 kHz),
-#: then a garbage burst.
+#: the watchdog (8 packet periods: 769 us at 1.28 Mbit/s, 6.2 frames at 8 kHz;
+#: full: 14 frames, past twice that, so the bench also checks that the
+#: uplink reports the trip), then a garbage burst, and frames after each
+#: for the link to come back (the bench checks it). Both stop after frame 4,
+#: whose enables (motors 0 and 2) share one with frame 3's (motor 2): the
+#: bench times the trip to the first all-zero DAC update after the last good
+#: packet, and a frame that moves the only enable from one motor to another
+#: gives one 12 us after it (the time-shared commutator half way round).
 FAULT_RATE = 1_280_000
 FAULTS = {
-    False: dict(frames=40, faults=[{"kind": "stuck", "direction": "down", "frame": 5, "frames": 12},
+    False: dict(frames=40, faults=[{"kind": "stuck", "direction": "down", "frame": 5, "frames": 14},
                                    {"kind": "garbage", "direction": "down", "frame": 25, "frames": 4}]),
-    True: dict(frames=14, faults=[{"kind": "stuck", "direction": "down", "frame": 2, "frames": 8},
-                                  {"kind": "garbage", "direction": "down", "frame": 11, "frames": 2}]),
+    True: dict(frames=26, faults=[{"kind": "stuck", "direction": "down", "frame": 5, "frames": 8},
+                                  {"kind": "garbage", "direction": "down", "frame": 16, "frames": 2}]),
 }
 
 
@@ -94,6 +100,15 @@ def control_hz(bit_rate):
     return 8000.0 if PACKET_BITS / bit_rate <= 1 / 8000 else 6000.0
 
 
+def sclk_hz_for(bit_rate):
+    """The controller's SCLK at ``bit_rate``, Hz: the bench's 6 MHz, but at
+    1.536 Mbit/s the nominal f_clk / 4 (6.189 MHz), the only SCLK whose 64
+    bits are in before the synchronised transmitter latches, 16 bit times
+    after chip select (docs/spi-frame.md); with 6 MHz every frame is too slow
+    and the platform gets only substitutes (motors off)."""
+    return CLK_HZ / 4 if bit_rate > 1_280_000 else 6.0e6
+
+
 def run(bit_rate, mode, frames, *, ber=0.0, faults=(), seed=1, ppm=PPM, sclk_hz=None, on_progress=None,
         poll_s=0.25):
     """One system bench run; returns its figures (the bench's ``result`` JSON).
@@ -112,7 +127,7 @@ def run(bit_rate, mode, frames, *, ber=0.0, faults=(), seed=1, ppm=PPM, sclk_hz=
     ppm : (float, float)
         Ground and platform crystal offsets, ppm.
     sclk_hz : float or None, Hz
-        The controller's SCLK (None: the bench's, 6 MHz).
+        The controller's SCLK (None: :func:`sclk_hz_for`).
     on_progress : callable or None
         ``on_progress(phase, k)`` every ``poll_s`` seconds: ``phase`` is
         ``"emit"``, ``"compile"`` (once per design content, cached in
@@ -134,8 +149,7 @@ def run(bit_rate, mode, frames, *, ber=0.0, faults=(), seed=1, ppm=PPM, sclk_hz=
         params = {"bit_rate": bit_rate, "mode": mode, "frames": frames, "ber": ber, "ppm": list(ppm),
                   "control_hz": control_hz(bit_rate), "faults": list(faults), "seed": seed,
                   "result": str(result), "progress": str(progress)}
-        if sclk_hz is not None:
-            params["sclk_hz"] = float(sclk_hz)
+        params["sclk_hz"] = float(sclk_hz_for(bit_rate) if sclk_hz is None else sclk_hz)
         state = {"phase": "emit", "error": None}
 
         # What run_bench does, in steps, so that the phase can be shown.
@@ -282,11 +296,11 @@ def measure(quick):
     # by mode, so that the two workers build two different designs at a time
     jobs = [dict(bit_rate=rate, mode=mode, frames=frames) for mode in MODES for rate in RATES]
     jobs.append(dict(LOSS, frames=LOSS_FRAMES[quick]))
-    jobs.append(dict(bit_rate=FAULT_RATE, mode="sync", **FAULTS[quick]))
+    jobs.append(dict(bit_rate=FAULT_RATE, mode="sync", ber=LOSS["ber"], **FAULTS[quick]))
     t0 = time.perf_counter()
     _say(f"bench system: {len(jobs) - 2} delay runs of {frames} frames (4 rates x sync/free, clean channel), "
          f"a loss run ({LOSS_FRAMES[quick]} frames, BER {LOSS['ber']:g}) and a fault scenario "
-         f"({FAULTS[quick]['frames']} frames), two at a time; each rate's design is emitted and built once "
+         f"({FAULTS[quick]['frames']} frames, the same BER), two at a time; each rate's design is emitted and built once "
          f"(Verilator: 1-2 min each, then cached in build/sim/)")
     lock = threading.Lock()
     done = {}

@@ -11,6 +11,8 @@ import numpy as np
 from . import figure
 
 MODE_COLOURS = {"sync": "C0", "free": "C1"}
+#: Small shifts along the rate axis (Mbit/s) so that bars at one rate do not overlap.
+SHIFT = {("sync", "loop"): -0.006, ("free", "loop"): 0.006, ("sync", "DAC"): -0.018, ("free", "DAC"): 0.018}
 
 
 def _series(per_rate, key=None):
@@ -24,14 +26,15 @@ def _series(per_rate, key=None):
 
 
 def delays(fig_data):
-    """Loop and DAC delay per bit rate and mode (mean, min-max bars) beside the
-    prediction and the thesis (table 6.2, 270 us); jitter beside table 6.3."""
+    """Loop and DAC delay per bit rate and mode (mean, min-max bars; the modes
+    shifted apart along the rate axis) beside the prediction and the thesis
+    (table 6.2, 270 us); the loop's jitter beside table 6.3."""
     from host.control.study import THESIS_DELAY_ESTIMATE_US, THESIS_JITTER_US
 
     fig, ax = figure(1, 2, figsize=(11, 4.4))
     thesis_rates = np.array(sorted(THESIS_DELAY_ESTIMATE_US)) / 1e6
     ax[0].plot(thesis_rates, [THESIS_DELAY_ESTIMATE_US[r] for r in sorted(THESIS_DELAY_ESTIMATE_US)], "s--",
-               color="0.5", label="thesis table 6.2: 2 x 1.5 packets (estimate)")
+               color="0.5", label="thesis table 6.2: 2 x 3 n_p / (2 d_r), estimate")
     ax[0].plot([1.536], [270], "*", ms=11, color="k", label="thesis measured: 270 us mean at 1.536 Mbit/s")
     grid = np.linspace(0.72, 1.58, 50)
     ax[0].plot(grid, 2 * 107 / grid, ":", color="k", lw=1, label="2 x 107 bit times")
@@ -42,7 +45,7 @@ def delays(fig_data):
             _, lo = _series(data, "min")
             _, hi = _series(data, "max")
             if r.size:
-                ax[0].errorbar(r, mean, yerr=[mean - lo, hi - mean], fmt=marker + "-", color=c, mfc=fill,
+                ax[0].errorbar(r + SHIFT[mode, what], mean, yerr=[mean - lo, hi - mean], fmt=marker + "-", color=c, mfc=fill,
                                capsize=3, label=f"{what} delay, {mode} (mean, min..max)")
         r, jit = _series(fig_data["jitter_us"][mode])
         if r.size:
