@@ -13,9 +13,16 @@ Timing is the project's link (``docs/link.md``, ``host/link/timing.py``,
 - latch to ``valid``: 106 bit times + 8 samples of the last bit + 8 receiver
   cycles (line register 1, synchroniser 2, DCR 1, decoding 4), as
   docs/link.md derives and measures (2067 cycles at 1.28 Mbit/s);
-- on the platform, an amplitude goes through the commutator (a loop of 93
-  cycles, latency 92) and the AD5754R interface (all six setpoints every 158
-  cycles, LDAC at the end), both free-running (docs/motion.md).
+- on the platform, a received packet's setpoints are registered by the
+  watchdog (one cycle); an amplitude then waits for the time-shared
+  commutator's next sample of its motor (the platform's
+  ``MultiCommutator``: each motor once every 330 cycles, motor 2's sample
+  220 cycles into the round, its phases 110 cycles later; the numbers are
+  ``host.motion.commutator.MultiCommutatorModel``'s for the platform's
+  motors) and for the AD5754R interface's next latch (every 158 cycles from
+  cycle 104, LDAC 157 cycles after it: ``host.motion.dac``), all
+  free-running from the platform's reset, as ``host/control/spiloop.py``
+  predicts them and the system bench measured.
 
 Losses are independent per packet with a ratio from the BER model
 (:func:`loss_ratio`, the project's decoder on random payloads).
@@ -26,9 +33,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fractions import Fraction
+
 from contract.checks import check_int, check_real
+from contract.link import UPLINK_LEAD
 from host.link.packet import PACKET_BITS, PROTECTED_BITS, START_ARRAY, START_BITS, decode_packets, encode_packets
 from host.link.timing import nth_strobe, ratio
+from host.motion.commutator import MultiCommutatorModel
+from host.motion.dac import AD5754RInterfaceModel
+
+from .plant import COUNTS_PER_REV, POLE_PAIRS
 
 #: The thesis' oscillator, Hz.
 CLK_HZ = 24_756_000
@@ -38,13 +52,40 @@ RATES = (768_000, 1_024_000, 1_280_000, 1_536_000)
 DECODE_CYCLES = 8
 #: Transmitter synchroniser stages on the trigger input (assumed asynchronous).
 TRIGGER_SYNC_CYCLES = 2
-#: Commutator loop and latency, cycles (docs/motion.md, rotary ratio).
-COMMUTATOR_LOOP_CYCLES = 93
-COMMUTATOR_LATENCY_CYCLES = 92
-#: AD5754R interface: cycles per update of all six setpoints (docs/motion.md).
-DAC_UPDATE_CYCLES = 158
+#: The platform's motors (``firmware.platform.MOTOR_COUNTS_PER_PERIOD``,
+#: which host/ may not import; a test holds them equal), counts per
+#: electrical period: two linear motors (30 mm period, 1 um counts: assumed
+#: in docs/motion.md), then the rotary arm (the plant's encoder and pole pairs).
+PLATFORM_COUNTS_PER_PERIOD = (30_000, 30_000, Fraction(COUNTS_PER_REV, POLE_PAIRS))
+#: The loop's motor: the rotary arm is the platform's motor 2.
+MOTOR = 2
+#: The platform's time-shared commutator: one update of each motor every
+#: ``cycles_per_update`` cycles, motor ``MOTOR`` sampled at ``sample_offsets[MOTOR]``
+#: into the round, its phases out ``loop_cycles[MOTOR]`` cycles after its sample.
+COMMUTATOR = MultiCommutatorModel(PLATFORM_COUNTS_PER_PERIOD)
+COMMUTATOR_ROUND_CYCLES = COMMUTATOR.cycles_per_update
+COMMUTATOR_OFFSET_CYCLES = COMMUTATOR.sample_offsets[MOTOR]
+COMMUTATOR_RESULT_CYCLES = COMMUTATOR.loop_cycles[MOTOR]
+#: A packet's setpoints are registered by the platform's watchdog (one cycle,
+#: hdl/platform/watchdog.py).
+WATCHDOG_CYCLES = 1
+#: AD5754R interface (``hdl/motion/dac.py``, ``sclk_half_period=1``): two
+#: start-up frames, then a loop of ``cycles_per_update`` (158) cycles whose
+#: first cycle latches the six setpoints; LDAC falls 3 frames + 1 cycle
+#: after the latch.
+DAC_UPDATE_CYCLES = AD5754RInterfaceModel().cycles_per_update
+DAC_FIRST_LATCH_CYCLES = 2 * AD5754RInterfaceModel.FRAME_TICKS
+DAC_LATCH_TO_LDAC_CYCLES = 3 * AD5754RInterfaceModel.FRAME_TICKS + 1
 #: Quadrature decoder latency, cycles (sync 2 + filter 4, docs/motion.md).
 ENCODER_LATENCY_CYCLES = 6
+#: A recovered bit's ``valid`` comes this many cycles after the middle of
+#: the bit (line register, 2-stage synchroniser, DCR), the packet timer's
+#: strobe one cycle after it (``hdl/link/timer.py``; ``spiloop.RECOVERY_CYCLES``).
+RECOVERY_CYCLES = 4 + 1
+#: SPI port (docs/spi-frame.md): the trigger (the MISO snapshot and the
+#: downlink packet's start) is high in the second cycle after the one in
+#: which CS_n falls.
+SPI_TRIGGER_CYCLES = 2
 
 
 @dataclass(frozen=True)
@@ -109,22 +150,44 @@ def triggered_latches(bit_rate, clock, triggers, sync_cycles=TRIGGER_SYNC_CYCLES
 
 def next_on_grid(t, clock, period_cycles, offset_cycles=0):
     """First cycle time >= ``t`` on a free-running grid of ``period_cycles`` (s)."""
-    c = clock.cycle_at_or_after(t) - offset_cycles
-    c = -(-c // period_cycles) * period_cycles + offset_cycles
-    return clock.time(c)
+    return clock.time(_next_cycle(clock.cycle_at_or_after(t), period_cycles, offset_cycles))
+
+
+def _next_cycle(c, period_cycles, offset_cycles):
+    """First cycle >= ``c`` of the grid ``offset + k period`` (``k >= 0``)."""
+    k = np.maximum(0, -(-(np.asarray(c) - offset_cycles) // period_cycles))
+    return offset_cycles + k * period_cycles
 
 
 def apply_times(valid, clock, local_commutation):
-    """When a received downlink value reaches the amplifier (s).
+    """When a received downlink value reaches the amplifier (s): the LDAC
+    fall of the DAC update that carries it.
 
-    With local commutation the amplitude waits for the commutator's next
-    loop, takes its latency, then the DAC's next update; without, the two
-    phase words go straight to the DAC.
+    ``clock`` is the platform's (its cycle 0: the first out of reset). The
+    watchdog registers the packet; with local commutation the amplitude
+    waits for the commutator's next sample of :data:`MOTOR` and its result;
+    without, the two phase words go to the DAC directly. Then the DAC's next
+    latch, and its LDAC.
     """
-    t = np.asarray(valid, dtype=np.float64)
+    c = clock.cycle_at_or_after(np.asarray(valid, dtype=np.float64)) + WATCHDOG_CYCLES
     if local_commutation:
-        t = next_on_grid(t, clock, COMMUTATOR_LOOP_CYCLES, 17) + COMMUTATOR_LATENCY_CYCLES / clock.actual_hz
-    return next_on_grid(t, clock, DAC_UPDATE_CYCLES, 41) + DAC_UPDATE_CYCLES / clock.actual_hz
+        c = _next_cycle(c, COMMUTATOR_ROUND_CYCLES, COMMUTATOR_OFFSET_CYCLES) + COMMUTATOR_RESULT_CYCLES
+    return clock.time(_next_cycle(c, DAC_UPDATE_CYCLES, DAC_FIRST_LATCH_CYCLES) + DAC_LATCH_TO_LDAC_CYCLES)
+
+
+def uplink_triggers(downlink_latches, bit_rate, ground, platform, lead=UPLINK_LEAD):
+    """When the platform's packet timer starts an uplink packet (s), one per
+    downlink packet latched at ``downlink_latches`` (s).
+
+    The timer strobes after recovered bit ``START_BITS - 1 + 107 - lead`` of
+    the packet (``host.link.timer``): the latch is at the start of bit
+    ``START_BITS``, a bit is decided half a bit after it begins (on the
+    ground's bit clock), then :data:`RECOVERY_CYCLES` of the platform's.
+    """
+    check_int(lead, "Uplink lead", minimum=0, maximum=PROTECTED_BITS)
+    bit = ground.hz / bit_rate / ground.actual_hz
+    decided = np.asarray(downlink_latches, dtype=np.float64) + (PROTECTED_BITS - lead - 1 + 0.5) * bit
+    return platform.time(platform.cycle_at_or_after(decided) + RECOVERY_CYCLES)
 
 
 def loss_ratio(ber, start_tolerance=0, packets=100_000, seed=11):

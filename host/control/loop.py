@@ -7,7 +7,8 @@ The run is then one pass over the merged, time-ordered events:
 - ``UP_VALID``: an uplink packet arrives at the ground (kept unless lost);
 - ``UP_LATCH``: the platform latches the encoder count into a packet;
 - ``SAMPLE``: the controller reads the position, computes the PID;
-- ``OUT``: its output (after the computation time) is on its port;
+- ``OUT``: its output is on its port (after the computation time, or with
+  the SPI port as built, in the next sample's frame);
 - ``DN_LATCH``: the ground latches that output into a downlink packet;
 - ``DN_APPLY``: a received downlink value reaches the amplifier.
 
@@ -15,7 +16,18 @@ Wired (``bit_rate=None``), the controller reads the encoder and drives the
 amplifier directly. Commutation at the controller (the thesis' test) sends
 phase currents computed from the angle the controller read; local
 commutation sends an amplitude, commutated on the platform from the fresh
-count. The per-sample delays and the error trace are arrays
+count.
+
+The synchronised link has two controller ports. ``port="ideal"`` (the
+study's first assumption): the output is on the port ``COMPUTE_TIME`` after
+the sample and the downlink latches it ``SYNC_GUARD`` later. ``port="spi"``
+(the ground design as built, docs/spi-frame.md): one SPI frame per sample;
+the frame's trigger takes the MISO snapshot (the sample: the newest uplink
+positions) and starts the downlink packet, whose MOSI payload is latched 16
+bit times later, so the output computed from frame ``k``'s positions goes out
+in frame ``k + 1``, one sample later; the uplink is timed off each downlink
+packet by the platform's packet timer (``uplink_timing="downlink"``), as
+``host/control/spiloop.py`` (matched to the gateware) has it. The per-sample delays and the error trace are arrays
 (:class:`LoopTrace`), so that a later gateware run can be compared sample
 by sample.
 """
@@ -49,8 +61,9 @@ PPM_PLATFORM = -10.0
 #: Arbitrary (fixed) power-up phases of the two FPGA boards, s.
 PHASE_GROUND = 3.1e-6
 PHASE_PLATFORM = 7.7e-6
-#: Synchronised link: the downlink latches this long after the output is on the
-#: port; the uplink's packet is valid this long before the sample (ASSUMED guards).
+#: Synchronised link, ideal port: the downlink latches this long after the output
+#: is on the port; the uplink's packet is valid this long before the sample
+#: (ASSUMED guards).
 SYNC_GUARD = 1e-6
 SYNC_MARGIN = 2e-6
 
@@ -81,8 +94,14 @@ class LoopConfig:
         Synchronised uplink: ``"sample"`` (a platform timer locked to the
         controller puts the packet's ``valid`` just before the next sample),
         or ``"downlink"`` (as ``firmware/platform.py`` does: the packet
-        starts when the downlink packet has 16 bits to go, so that it
-        latches the positions as the new setpoints take effect).
+        starts when the downlink packet has ``contract.link.UPLINK_LEAD``
+        (15) bits to go, so that it latches the positions as the new
+        setpoints take effect).
+    port : "ideal" or "spi"
+        Synchronised link: the controller's port (module docstring).
+        ``"spi"`` is the ground design as built and needs
+        ``uplink_timing="downlink"`` (the platform has no timer locked to
+        the controller).
     """
 
     bit_rate: object = None
@@ -92,6 +111,7 @@ class LoopConfig:
     ber: object = None
     start_tolerance: int = 0
     uplink_timing: str = "sample"
+    port: str = "ideal"
     compute_time: float = COMPUTE_TIME
     ppm_ground: float = PPM_GROUND
     ppm_platform: float = PPM_PLATFORM
@@ -108,6 +128,11 @@ class LoopConfig:
             check_real(self.ber, "BER", minimum=0, maximum=1)
         check_int(self.start_tolerance, "START tolerance", minimum=0, maximum=16)
         check_choice(self.uplink_timing, "Uplink timing", ("sample", "downlink"))
+        check_choice(self.port, "Port", ("ideal", "spi"))
+        if self.port == "spi" and not self.synchronised:
+            raise ValueError(f"Port must be 'ideal' with a free-running or no link, not {self.port!r}")
+        if self.port == "spi" and self.uplink_timing != "downlink":
+            raise ValueError(f"Uplink timing must be 'downlink' with the SPI port, not {self.uplink_timing!r}")
         check_real(self.compute_time, "Computation time", minimum=0)
 
     def with_(self, **kw):
@@ -188,28 +213,42 @@ class LoopTrace:
         return LoopTrace(self.config, self.fs, packets=self.packets, **kw)
 
 
+def _clocks(cfg):
+    """The ground and platform FPGA boards' oscillators."""
+    return (lt.Clock(cfg.clk_hz, cfg.ppm_ground, PHASE_GROUND),
+            lt.Clock(cfg.clk_hz, cfg.ppm_platform, PHASE_PLATFORM))
+
+
+def spi_samples(frame_starts, ground):
+    """The SPI port's sample times (s): each frame's trigger cycle, the
+    second ground cycle after the one in which CS_n falls (``frame_starts``)."""
+    c = np.floor((np.asarray(frame_starts, dtype=np.float64) - ground.phase) * ground.actual_hz + 1e-9)
+    return ground.time(c.astype(np.int64) + lt.SPI_TRIGGER_CYCLES)
+
+
 def _link_schedule(cfg, t_sample, t_out, duration, rng):
     """Latch, valid/apply times and loss flags of both links."""
     rate = cfg.bit_rate
-    ground = lt.Clock(cfg.clk_hz, cfg.ppm_ground, PHASE_GROUND)
-    platform = lt.Clock(cfg.clk_hz, cfg.ppm_platform, PHASE_PLATFORM)
+    ground, platform = _clocks(cfg)
     inc, mod = lt.ratio(cfg.clk_hz, rate)
     to_latch = lt.TRIGGER_SYNC_CYCLES + -(-(lt.START_BITS * mod) // inc)
     info = {}
     if cfg.synchronised:
-        dn_lat, acc = lt.triggered_latches(rate, ground, t_out + SYNC_GUARD - to_latch / ground.actual_hz)
+        if cfg.port == "spi":
+            # each frame's trigger starts the downlink packet (same clock domain)
+            dn_lat, acc = lt.triggered_latches(rate, ground, t_sample, sync_cycles=0)
+            acc |= t_sample < ground.phase      # frames before the ground board's reset are no overruns
+        else:
+            dn_lat, acc = lt.triggered_latches(rate, ground, t_out + SYNC_GUARD - to_latch / ground.actual_hz)
         info["downlink_overruns"] = int(np.count_nonzero(~acc))
         if cfg.uplink_timing == "sample":
             lat_up = lt.latency(rate, platform, ground)
             trig_up = t_sample[1:] - SYNC_MARGIN - lat_up - (to_latch + 1) / platform.actual_hz
             up_lat, acc = lt.triggered_latches(rate, platform, trig_up[trig_up > 0])
         else:
-            # the platform's packet timer strobes after recovered bit 107 - 16 of
-            # each downlink packet (host/link/timer.py): 91 bits after the latch,
-            # plus half a bit and 4 cycles for the bit's recovery; same clock domain
-            bit = ground.hz / rate / ground.actual_hz
-            trig_up = dn_lat + (lt.PROTECTED_BITS - lt.START_BITS + 0.5) * bit + 4 / platform.actual_hz
-            up_lat, acc = lt.triggered_latches(rate, platform, trig_up, sync_cycles=0)
+            # the platform's packet timer, off each downlink packet (same clock domain)
+            up_lat, acc = lt.triggered_latches(rate, platform, lt.uplink_triggers(dn_lat, rate, ground, platform),
+                                               sync_cycles=0)
         info["uplink_overruns"] = int(np.count_nonzero(~acc))
     else:
         dn_lat = lt.free_running_latches(rate, ground, duration)
@@ -223,13 +262,15 @@ def _link_schedule(cfg, t_sample, t_out, duration, rng):
     info.update(loss_ratio=p, downlink_packets=int(dn_lat.size), uplink_packets=int(up_lat.size),
                 downlink_lost=int(dn_lost.sum()), uplink_lost=int(up_lost.sum()),
                 encoder_latency=lt.ENCODER_LATENCY_CYCLES / platform.actual_hz,
-                commutator_lag=(lt.COMMUTATOR_LATENCY_CYCLES + lt.COMMUTATOR_LOOP_CYCLES / 2
+                commutator_lag=(lt.COMMUTATOR_RESULT_CYCLES + lt.COMMUTATOR_ROUND_CYCLES / 2
                                 + lt.ENCODER_LATENCY_CYCLES) / platform.actual_hz)
     return dn_lat, dn_apply, dn_lost, up_lat, up_valid, up_lost, info
 
 
-def _delays(t_sample, t_out, dn_lat, dn_apply, dn_ok, up_lat, up_valid, up_ok, enc_latency):
-    """Added delay per sample: age of the position read + time to reach the amplifier."""
+def _delays(t_sample, t_out, t_wired, dn_lat, dn_apply, dn_ok, up_lat, up_valid, up_ok, enc_latency):
+    """Added delay per sample: age of the position read + time from the wired
+    loop's output (``t_wired``) to the amplifier, of the first packet that
+    latches at or after the output is on the port (``t_out``)."""
     # uplink: latest packet (kept) whose valid is at or before the sample
     uv, ul = up_valid[up_ok], up_lat[up_ok]
     i = np.searchsorted(uv, t_sample, side="right") - 1
@@ -237,7 +278,7 @@ def _delays(t_sample, t_out, dn_lat, dn_apply, dn_ok, up_lat, up_valid, up_ok, e
     # downlink: first packet (kept) that latches at or after the output
     dl, da = dn_lat[dn_ok], dn_apply[dn_ok]
     j = np.searchsorted(dl, t_out, side="left")
-    d_dn = np.where(j < dl.size, da[np.clip(j, None, dl.size - 1)] - t_out, np.nan)
+    d_dn = np.where(j < dl.size, da[np.clip(j, None, dl.size - 1)] - t_wired, np.nan)
     return d_up, d_dn
 
 
@@ -259,7 +300,13 @@ def run(cfg, plant, controller, reference, duration, *, injection=None, seed=1):
     fs = cfg.fs
     n = int(duration * fs)
     t_sample = np.arange(n) / fs
-    t_out = t_sample + cfg.compute_time
+    if cfg.port == "spi":
+        # frame k starts at k / fs; its trigger is the sample; frame k + 1 carries the output
+        t_sample = spi_samples(t_sample, _clocks(cfg)[0])
+        t_out = np.append(t_sample[1:], t_sample[-1] + 1 / fs)
+    else:
+        t_out = t_sample + cfg.compute_time
+    t_wired = t_sample + cfg.compute_time
     ref = reference.position(t_sample)
     inj = np.zeros(n) if injection is None else np.asarray(injection(np.arange(n)), dtype=float)
 
@@ -290,7 +337,7 @@ def run(cfg, plant, controller, reference, duration, *, injection=None, seed=1):
     reg_up = plant.count(st.theta)
     out_reg = (0.0, st.theta)           # (current A, commutation angle)
     amp = (0.0, st.theta)
-    pending = (0.0, st.theta)
+    outputs = [None] * n                # per sample, until its OUT puts it on the port
     local = cfg.local_commutation
     y_read = np.zeros(n)
     pos = np.zeros(n)
@@ -316,9 +363,9 @@ def run(cfg, plant, controller, reference, duration, *, injection=None, seed=1):
             u = pid.step(ref_l[k] - y) + inj_l[k]
             u = back(word(u))
             cmd[k] = u
-            pending = (u, y)
+            outputs[k] = (u, y)
         elif kind == OUT:
-            out_reg = pending
+            out_reg = outputs[k]
             if wired:
                 amp = out_reg
         elif kind == DN_LATCH:
@@ -336,8 +383,9 @@ def run(cfg, plant, controller, reference, duration, *, injection=None, seed=1):
         d_up = d_dn = d_clean = np.zeros(n)
     else:
         ones_dn, ones_up = np.ones(dn_lat.size, bool), np.ones(up_lat.size, bool)
-        d_up, d_dn = _delays(t_sample, t_out, dn_lat, dn_apply, ~dn_lost, up_lat, up_valid, ~up_lost, enc_lat)
-        cu, cd = _delays(t_sample, t_out, dn_lat, dn_apply, ones_dn, up_lat, up_valid, ones_up, enc_lat)
+        d_up, d_dn = _delays(t_sample, t_out, t_wired, dn_lat, dn_apply, ~dn_lost, up_lat, up_valid, ~up_lost,
+                             enc_lat)
+        cu, cd = _delays(t_sample, t_out, t_wired, dn_lat, dn_apply, ones_dn, up_lat, up_valid, ones_up, enc_lat)
         d_clean = cu + cd
     return LoopTrace(cfg, fs, t_sample, ref, y_read, pos, ref - y_read, ref - pos, cmd,
                      d_up + d_dn, d_up, d_dn, d_clean, info)

@@ -15,14 +15,21 @@ from .loop import LoopConfig, run
 from .move import Move, Ramp
 from .plant import Plant
 
-#: The five configurations of the bench (issue 8), plus the packet-rate one.
+#: The five configurations of the bench (issue 8), the two synchronised ones
+#: again on the ground design's SPI port as built (``LoopConfig.port``: the
+#: output goes out in the next sample's frame, the uplink is timed off the
+#: downlink), and the packet-rate one on each port.
 CONFIGS = {
     "wired": dict(),
     "thesis": dict(synchronised=False, local_commutation=False),
     "local_commutation": dict(synchronised=False, local_commutation=True),
     "synchronised": dict(synchronised=True, local_commutation=False),
     "both": dict(synchronised=True, local_commutation=True),
+    "synchronised_spi": dict(synchronised=True, local_commutation=False, port="spi", uplink_timing="downlink"),
+    "both_spi": dict(synchronised=True, local_commutation=True, port="spi", uplink_timing="downlink"),
     "packet_rate": dict(synchronised=True, local_commutation=True, controller_hz="packet"),
+    "packet_rate_spi": dict(synchronised=True, local_commutation=True, controller_hz="packet", port="spi",
+                            uplink_timing="downlink"),
 }
 
 #: Thesis values (ch. 6.3): table 6.3 jitter (us), table 6.4 max error (mrad),
@@ -326,13 +333,13 @@ def full(quick=False, progress=None, seed=1, rates=lt.RATES, bandwidth=True, ber
         out["platform_timing"][rate] = r
     tick("uplink timed off the downlink")
     out["lossless"] = {name: evaluate(name, 1_280_000 if 1_280_000 in rates else rates[0], plant,
-                                      seed=seed, bandwidth=False, ber=0.0) for name in ("thesis", "both")}
+                                      seed=seed, bandwidth=False, ber=0.0) for name in ("thesis", "both", "both_spi")}
     tick("speed sweep")
     return out
 
 
 #: Steps :func:`full` reports to ``progress`` (for a progress bar's total).
-FULL_STEPS = 1 + 5 * len(lt.RATES) + 2 * len(lt.RATES) + 4
+FULL_STEPS = 1 + (len(CONFIGS) - 1) * len(lt.RATES) + 2 * len(lt.RATES) + 4
 
 
 def _r(x, nd=4):
@@ -343,18 +350,28 @@ def summary(out):
     """The study's figures as JSON-able data (what ``mlcms bench control`` stores)."""
     res = out["results"]
     configs = {name: {str(rate): r.figures() for rate, r in per.items()}
-               for name, per in res.items() if name != "packet_rate"}
+               for name, per in res.items() if not name.startswith("packet_rate")}
     for per in configs.values():
         for fig in per.values():
             for k, v in fig.items():
                 fig[k] = _r(v, 2 if k != "max_error_mrad" else 4)
     wired = res["wired"][0].max_error_mrad
-    both = res["both"][1_280_000]
-    line = out["lines"]["both"][1_280_000]["strongest"]
+
+    def goal(name):
+        both = res[name][1_280_000]
+        line = out["lines"][name][1_280_000]["strongest"]
+        return {"both_over_wired": _r(both.max_error_mrad / wired),
+                "within_10_percent": bool(both.max_error_mrad <= 1.1 * wired),
+                "strongest_line_hz": _r(line["f_hz"], 1),
+                "strongest_line_above_floor_db": _r(line["above_floor_db"], 1),
+                "line_threshold_db": analysis.LINE_THRESHOLD_DB,
+                "no_line_above_floor": bool(line["above_floor_db"] < analysis.LINE_THRESHOLD_DB)}
     return {
         "configs": configs,
         "packet_rate": {str(rate): {k: _r(v) for k, v in r.figures().items()}
                         for rate, r in res["packet_rate"].items()},
+        "packet_rate_spi": {str(rate): {k: _r(v) for k, v in r.figures().items()}
+                            for rate, r in res["packet_rate_spi"].items()},
         "both_uplink_timed_off_downlink": {str(rate): {k: _r(v) for k, v in r.figures().items()}
                                            for rate, r in out["platform_timing"].items()},
         "two_losses": {str(rate): {k: _r(r.two_losses[k], 2) for k in
@@ -385,12 +402,8 @@ def summary(out):
                                       for name, r in out["lossless"].items()},
         "max_error_vs_speed_mrad": {name: {f"{v:g}": _r(e) for v, e in per.items()}
                                     for name, per in out["speed"].items()},
-        "goal_1280": {"both_over_wired": _r(both.max_error_mrad / wired),
-                      "within_10_percent": bool(both.max_error_mrad <= 1.1 * wired),
-                      "strongest_line_hz": _r(line["f_hz"], 1),
-                      "strongest_line_above_floor_db": _r(line["above_floor_db"], 1),
-                      "line_threshold_db": analysis.LINE_THRESHOLD_DB,
-                      "no_line_above_floor": bool(line["above_floor_db"] < analysis.LINE_THRESHOLD_DB)},
+        "goal_1280": goal("both"),
+        "goal_1280_spi": goal("both_spi"),
         "thesis": {"max_error_mrad": {str(k): v for k, v in THESIS_MAX_ERROR_MRAD.items()},
                    "jitter_us": {str(k): v for k, v in THESIS_JITTER_US.items()},
                    "delay_estimate_us": {str(k): v for k, v in THESIS_DELAY_ESTIMATE_US.items()},

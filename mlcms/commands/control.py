@@ -42,7 +42,7 @@ def _table(s):
              f"{'delay':>7} {'PM':>6} {'GM':>6} {'BW':>6}",
              f"  {'':<18} {'Mbit/s':>9} {'mrad':>8} {'mrad':>7} {'us':>7} {'us':>7} {'us':>7} "
              f"{'deg':>6} {'dB':>6} {'Hz':>6}"]
-    rows = dict(s["configs"], packet_rate=s["packet_rate"])
+    rows = dict(s["configs"], packet_rate=s["packet_rate"], packet_rate_spi=s["packet_rate_spi"])
     for name, per in rows.items():
         for rate, f in per.items():
             r = int(rate)
@@ -52,11 +52,12 @@ def _table(s):
                          f"{te if te else '':>7} {f['jitter_us']:>7.1f} {tj if tj else '':>7} "
                          f"{f['delay_us_mean']:>7.1f} {f['phase_margin_deg']:>6.1f} {f['gain_margin_db']:>6.1f} "
                          f"{f['bandwidth_hz']:>6.1f}")
-    g = s["goal_1280"]
-    lines.append(f"  goal at 1.28 Mbit/s, both cures: max error {g['both_over_wired']:.3f} x wired "
-                 f"({'within' if g['within_10_percent'] else 'NOT within'} 10 %); strongest line "
-                 f"{g['strongest_line_hz']:.0f} Hz at {g['strongest_line_above_floor_db']:.1f} dB over the floor "
-                 f"({'none' if g['no_line_above_floor'] else 'a line'} above {g['line_threshold_db']:.0f} dB)")
+    for key, port in (("goal_1280", "ideal port"), ("goal_1280_spi", "SPI port as built")):
+        g = s[key]
+        lines.append(f"  goal at 1.28 Mbit/s, both cures, {port}: max error {g['both_over_wired']:.3f} x wired "
+                     f"({'within' if g['within_10_percent'] else 'NOT within'} 10 %); strongest line "
+                     f"{g['strongest_line_hz']:.0f} Hz at {g['strongest_line_above_floor_db']:.1f} dB over the floor "
+                     f"({'none' if g['no_line_above_floor'] else 'a line'} above {g['line_threshold_db']:.0f} dB)")
     for rate, d in s["instability"].items():
         every = "never (no loss)" if d["interval_s"] is None else f"once every {d['interval_s']:.3g} s"
         lines.append(f"  instability estimate {int(rate) / 1e6:.3f} Mbit/s: {d['losses_in_a_row']} losses in a row "

@@ -11,7 +11,12 @@ from . import figure
 
 RATE_COLOURS = {0: "k", 768_000: "C0", 1_024_000: "C1", 1_280_000: "C2", 1_536_000: "C3"}
 CONFIG_COLOURS = {"wired": "k", "thesis": "C3", "local_commutation": "C1", "synchronised": "C0",
-                  "both": "C2", "packet_rate": "C4"}
+                  "both": "C2", "packet_rate": "C4", "synchronised_spi": "C9", "both_spi": "C8",
+                  "packet_rate_spi": "C6"}
+#: The configurations of the side-by-side figures: the ideal controller port,
+#: then the SPI port as built (dashed).
+CURE_NAMES = ("thesis", "local_commutation", "synchronised", "both", "packet_rate",
+              "synchronised_spi", "both_spi", "packet_rate_spi")
 
 
 def rate_label(rate):
@@ -48,12 +53,15 @@ def fig_6_6_frf(out):
 
 
 def fig_6_7_delay(out):
-    """Distribution of the added closed-loop delay per sample (loss-free), thesis config and both cures."""
-    fig, ax = figure(1, 2, figsize=(11, 4.2), sharey=True)
-    for a, name, title in ((ax[0], "thesis", "free-running (thesis)"), (ax[1], "both", "synchronised + local commutation")):
+    """Distribution of the added closed-loop delay per sample (loss-free), thesis config and both cures
+    (ideal port and SPI port)."""
+    fig, ax = figure(1, 3, figsize=(15, 4.2), sharey=True)
+    for a, name, title in ((ax[0], "thesis", "free-running (thesis)"),
+                           (ax[1], "both", "synchronised + local commutation, ideal port"),
+                           (ax[2], "both_spi", "synchronised + local commutation, SPI port as built")):
         for rate, r in out["results"][name].items():
             d = r.trace.delays * 1e6
-            a.hist(d, bins=np.arange(100, 560, 4), density=True, histtype="step", color=RATE_COLOURS[rate],
+            a.hist(d, bins=np.arange(100, 720, 4), density=True, histtype="step", color=RATE_COLOURS[rate],
                    label=f"{rate_label(rate)}: jitter {r.jitter_us:.0f} us")
         a.set_xlabel("added closed-loop delay [us]")
         a.set_title(title)
@@ -110,12 +118,11 @@ def fig_6_10_error(out):
     for rate, r in [(0, out["results"]["wired"][0])] + list(out["results"]["thesis"].items()):
         ax[0].plot(r.trace.t, r.trace.error * 1e3, color=RATE_COLOURS[rate], lw=0.5,
                    label=f"{rate_label(rate)}: max {r.max_error_mrad:.2f} mrad")
-    b = out["results"]["both"][1_280_000]
-    t = out["results"]["thesis"][1_280_000]
-    ax[1].plot(t.trace.t, t.trace.error * 1e3, color=CONFIG_COLOURS["thesis"], lw=0.5,
-               label=f"1.280 Mbit/s, thesis: max {t.max_error_mrad:.2f} mrad")
-    ax[1].plot(b.trace.t, b.trace.error * 1e3, color=CONFIG_COLOURS["both"], lw=0.5,
-               label=f"1.280 Mbit/s, both cures: max {b.max_error_mrad:.2f} mrad")
+    for name, what in (("thesis", "thesis"), ("both", "both cures, ideal port"),
+                       ("both_spi", "both cures, SPI port as built")):
+        r = out["results"][name][1_280_000]
+        ax[1].plot(r.trace.t, r.trace.error * 1e3, color=CONFIG_COLOURS[name], lw=0.5,
+                   label=f"1.280 Mbit/s, {what}: max {r.max_error_mrad:.2f} mrad")
     ax[1].plot(w.t, w.error * 1e3, "k", lw=0.5, label="wired")
     ax[2].plot(w.t, np.gradient(w.reference, w.t), "k", lw=0.8, label="reference speed")
     ax[0].set_ylabel("error [mrad]")
@@ -133,8 +140,8 @@ def fig_6_11_fft(out):
     """Spectrum of the position error at 1.28 Mbit/s: thesis config against both cures."""
     from host.control import analysis
 
-    fig, ax = figure(2, 1, figsize=(9, 7), sharex=True, sharey=True)
-    for a, name in ((ax[0], "thesis"), (ax[1], "both")):
+    fig, ax = figure(3, 1, figsize=(9, 10), sharex=True, sharey=True)
+    for a, name in ((ax[0], "thesis"), (ax[1], "both"), (ax[2], "both_spi")):
         d = out["lines"][name][1_280_000]
         a.semilogy(d["f"], d["a"] * 1e3, color=CONFIG_COLOURS[name], lw=0.5, label=f"{name} config")
         for ln in d["lines"]:
@@ -147,8 +154,8 @@ def fig_6_11_fft(out):
                     f"{analysis.LINE_THRESHOLD_DB:.0f} dB)", fontsize=9)
         a.set_ylabel("amplitude [mrad]")
         a.legend(fontsize=8, loc="lower left")
-    ax[1].set_xlabel("frequency [Hz]")
-    ax[1].set_xlim(0, 4000)
+    ax[2].set_xlabel("frequency [Hz]")
+    ax[2].set_xlim(0, 4000)
     fig.suptitle("like thesis fig. 6.11: FFT of the 1.280 Mbit/s position error")
     return fig
 
@@ -160,11 +167,12 @@ def table_6_4_max_error(out):
     fig, ax = figure(figsize=(10, 4.8))
     rates = [768_000, 1_024_000, 1_280_000, 1_536_000]
     x = np.arange(len(rates))
-    names = ["thesis", "local_commutation", "synchronised", "both", "packet_rate"]
+    names = CURE_NAMES
     wdt = 0.8 / (len(names) + 1)
     for i, name in enumerate(names):
         ax.bar(x + i * wdt, [out["results"][name][r].max_error_mrad for r in rates], wdt,
-               color=CONFIG_COLOURS[name], label=f"model: {name}")
+               color=CONFIG_COLOURS[name], hatch=".." if name.endswith("_spi") else None,
+               label=f"model: {name}")
     ax.bar(x + len(names) * wdt, [study.THESIS_MAX_ERROR_MRAD[r] for r in rates], wdt, color="0.6",
            hatch="//", label="thesis table 6.4")
     ax.axhline(out["results"]["wired"][0].max_error_mrad, color="k", lw=1, label="model: wired")
@@ -185,14 +193,15 @@ def cures(out):
             ("delay_us_mean", "mean added delay [us]"), ("phase_margin_deg", "phase margin [deg]"),
             ("gain_margin_db", "gain margin [dB]"), ("bandwidth_hz", "reachable bandwidth [Hz]"))
     for a, (k, label) in zip(ax.flat, keys):
-        for name in ("thesis", "local_commutation", "synchronised", "both", "packet_rate"):
-            a.plot([r / 1e6 for r in rates], [out["results"][name][r].figures()[k] for r in rates], "o-",
-                   color=CONFIG_COLOURS[name], label=name)
+        for name in CURE_NAMES:
+            a.plot([r / 1e6 for r in rates], [out["results"][name][r].figures()[k] for r in rates],
+                   "s--" if name.endswith("_spi") else "o-", color=CONFIG_COLOURS[name], label=name)
         a.axhline(out["results"]["wired"][0].figures()[k], color="k", lw=0.8, ls="--", label="wired")
         a.set_xlabel("bit rate [Mbit/s]")
         a.set_ylabel(label)
     ax[0, 0].legend(fontsize=7)
-    fig.suptitle("the thesis' loop and its cures (bandwidth: highest crossover with 46 deg and 15 dB held)")
+    fig.suptitle("the thesis' loop and its cures (bandwidth: highest crossover with 46 deg and 15 dB held;\n"
+                 "dashed: synchronised on the ground design's SPI port as built, each output one sample later)")
     return fig
 
 

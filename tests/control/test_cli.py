@@ -37,15 +37,17 @@ def test_out_that_is_a_file_is_refused(capsys, tmp_path):
 def test_summary_has_exactly_the_issue_keys():
     out = study.full(quick=True, rates=(1_280_000,), bandwidth=False, bers=(1e-3,), speeds=(5.0,))
     s = study.summary(out)
-    assert set(s["configs"]) == {"wired", "thesis", "local_commutation", "synchronised", "both"}
+    assert set(s["configs"]) == {"wired", "thesis", "local_commutation", "synchronised", "both",
+                                 "synchronised_spi", "both_spi"}
     assert set(s["configs"]["wired"]) == {"0"}
-    for name in ("thesis", "local_commutation", "synchronised", "both"):
+    for name in ("thesis", "local_commutation", "synchronised", "both", "synchronised_spi", "both_spi"):
         assert set(s["configs"][name]) == {"1280000"}
     for per in s["configs"].values():
         for fig in per.values():
             assert set(fig) == FIGURE_KEYS
             assert all(v is None or math.isfinite(v) for v in fig.values())
     assert s["thesis"]["jitter_us"]["1280000"] == 133
+    assert set(s["goal_1280"]) == set(s["goal_1280_spi"])
 
 
 def test_host_control_imports_neither_amaranth_nor_hdl():
