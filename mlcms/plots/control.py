@@ -127,6 +127,8 @@ def fig_6_10_error(out):
     ax[2].plot(w.t, np.gradient(w.reference, w.t), "k", lw=0.8, label="reference speed")
     ax[0].set_ylabel("error [mrad]")
     ax[1].set_ylabel("error [mrad]")
+    for a in ax[:2]:
+        a.set_ylim(-5.5, 9.0)       # head room: the legends above the traces
     ax[2].set_ylabel("speed [rad/s]")
     ax[2].set_xlabel("time [s]")
     ax[0].legend(fontsize=7, loc="upper right", ncol=2)
@@ -187,7 +189,7 @@ def table_6_4_max_error(out):
 
 def cures(out):
     """The cures side by side: max error, jitter, mean delay, margins, reachable bandwidth."""
-    fig, ax = figure(2, 3, figsize=(13, 7))
+    fig, ax = figure(2, 3, figsize=(15, 7))
     rates = [768_000, 1_024_000, 1_280_000, 1_536_000]
     keys = (("max_error_mrad", "max error [mrad]"), ("jitter_us", "jitter [us]"),
             ("delay_us_mean", "mean added delay [us]"), ("phase_margin_deg", "phase margin [deg]"),
@@ -199,7 +201,8 @@ def cures(out):
         a.axhline(out["results"]["wired"][0].figures()[k], color="k", lw=0.8, ls="--", label="wired")
         a.set_xlabel("bit rate [Mbit/s]")
         a.set_ylabel(label)
-    ax[0, 0].legend(fontsize=7)
+    # beside the panels: within them it would cover points
+    ax[0, 2].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.03, 1.0))
     fig.suptitle("the thesis' loop and its cures (bandwidth: highest crossover with 46 deg and 15 dB held;\n"
                  "dashed: synchronised on the ground design's SPI port as built, each output one sample later)")
     return fig
