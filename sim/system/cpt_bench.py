@@ -42,7 +42,11 @@ here at its defaults) with times scaled back to real time:
 
 Parameters (:func:`sim.harness.params`): ``clk_hz``, ``compression``,
 ``selector_times`` (the build's, s), ``adc_sample_period`` (the build's,
-cycles), ``baud`` (the build's), ``until_s`` (stop at this real time, s:
+cycles), ``baud`` (the build's), ``trajectory`` (a JSON file of
+:func:`sim.system.cpt_trajectory.simulate`: the platform's x(t) from the
+actuator's 6-DOF simulation, which the selector then follows; the host
+checks run on it too, :func:`sim.system.cpt_trajectory.host_run`, and
+each hand-over also reports the scenario's reference time), ``until_s`` (stop at this real time, s:
 for trying things), ``progress`` (a file: a line per 5 % of the
 run), ``result`` (a JSON file for the figures).
 """
@@ -64,6 +68,7 @@ from sim.driver.transport import CocotbTransport
 from sim.harness import Bench, params
 from sim.motion.spi_devices import AD7476A
 from sim.system.cpt_bus import LiveBus, ScenarioPlant
+from sim.system.cpt_trajectory import host_run, load as load_trajectory
 
 P = params()
 CLK_HZ = int(P.get("clk_hz", 24_756_000))
@@ -96,7 +101,14 @@ class Levels:
         self.dut = dut
         self.scenario = s = Scenario()
         self.receiver = default_receiver(s)
-        self.host = run(s, self.receiver)
+        #: the host-only scenario on its reference profile (docs/cpt.md)
+        self.reference = run(s, self.receiver)
+        if P.get("trajectory"):
+            # the 6-DOF simulation's x(t): the host models run on it too
+            t, x = load_trajectory(P["trajectory"])
+            self.host = host_run(s, self.receiver, t, x, reference=self.reference)
+        else:
+            self.host = self.reference
         self.plant = ScenarioPlant(self.host)
         self.bus = LiveBus(self.receiver, s.capacitance, s.dt, s.v_start, S)
         self.step_ps = round(s.dt / S * 1e12)
@@ -232,6 +244,7 @@ def analyse(lv, writes, config, check):
     n = lv.samples
     host_v, host_active = host.bus.v[:n], host.bus.active[:n]
     host_changes = transitions(host.bus.t[:n] - dt, host_active)
+    ref_changes = transitions(lv.reference.bus.t[:n] - dt, lv.reference.bus.active[:n])
     check([(a, b) for _, a, b in pin_changes] == [(a, b) for _, a, b in host_changes],
           f"primaries switched {pin_changes}, host scenario {host_changes}")
     # --- how old the selector's position can be: each write samples the
@@ -240,11 +253,14 @@ def analyse(lv, writes, config, check):
     age = float(np.max(w[1:, 1] - w[:-1, 0]))        # a write's sample to the next one's end
     lag_bound = age + 2 * dt
     handovers = []
-    for (tb, a, b), (th, _, _) in zip(pin_changes, host_changes):
+    for (tb, a, b), (th, _, _), (tr, _, _) in zip(pin_changes, host_changes, ref_changes):
         kind = "off" if b < 0 else "on"
         delta = tb - th
+        # host_s: the host models on the bench's trajectory; reference_s: on
+        # the scenario's profile (the same unless ``trajectory`` is given)
         handovers.append({"kind": kind, "from": a, "to": b, "host_s": th, "bench_s": tb,
-                          "delta_ms": delta * 1e3})
+                          "delta_ms": delta * 1e3, "reference_s": tr,
+                          "host_lag_ms": (th - tr) * 1e3, "delta_reference_ms": (tb - tr) * 1e3})
     for h_prev, h in zip(handovers, handovers[1:]):
         if h["kind"] == "off":
             check(-2 * dt <= h["delta_ms"] * 1e-3 <= lag_bound,
@@ -338,6 +354,10 @@ def analyse(lv, writes, config, check):
         "write_interval_ms": {"mean": float(np.mean(np.diff(w[:, 1]))) * 1e3,
                               "max": float(np.max(np.diff(w[:, 1]))) * 1e3},
         "min_bus_v": v_min, "host_min_bus_v": host_min,
+        "reference_min_bus_v": float(np.min(lv.reference.bus.v[:n])),
+        "reference_handover_drops_v": [(round(a, 3), round(b, 3))
+                                       for a, b in dead_windows(lv.reference.bus.active[:n],
+                                                                lv.reference.bus.v[:n])],
         "handover_ranges": spans,
         "handover_drops_v": [(round(a, 3), round(b, 3)) for a, b in drops],
         "host_handover_drops_v": [(round(a, 3), round(b, 3)) for a, b in host_drops],
@@ -387,7 +407,7 @@ async def levels(dut):
               "selector_times_s": [DEAD_TIME, RELAY_TIME],
               "adc_sample_period": ADC_PERIOD, "baud": BAUD, "adc_sample_real_us": ADC_PERIOD / CLK_HZ * S * 1e6,
               "duration_s": duration, "sim_ms": (get_sim_time("ps") - lv.t0) * 1e-9,
-              "v_limit": lv.scenario.v_limit,
+              "v_limit": lv.scenario.v_limit, "trajectory": P.get("trajectory"),
               "wall_s": time.monotonic() - wall, **r, "failed": check.failed}
     figures(dut, **result)
     if P.get("result"):
