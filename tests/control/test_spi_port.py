@@ -64,3 +64,14 @@ def test_port_is_checked(kw, error, message):
     with pytest.raises(error) as e:
         loop.LoopConfig(**kw)
     assert str(e.value) == message
+
+
+def test_both_cures_on_the_spi_port_meet_the_goal_at_1280_but_not_the_delay(wired_run, thesis_runs):
+    # issue 8's goal on the port as built: within 10 % of wired, no line above
+    # the floor; the sample of lag leaves more added delay than the thesis'
+    # free-running loop and less reachable bandwidth than the ideal port's
+    r = study.evaluate("both_spi", 1_280_000, bandwidth=False)
+    assert r.max_error_mrad <= 1.10 * wired_run.max_error_mrad
+    f, a, lines, strongest = study.spectrum_lines(r.trace, study.thesis_lines(1_280_000))
+    assert strongest["above_floor_db"] < study.analysis.LINE_THRESHOLD_DB
+    assert r.delay_us_mean > thesis_runs[1_280_000].delay_us_mean
