@@ -27,9 +27,10 @@ positions) and starts the downlink packet, whose MOSI payload is latched 16
 bit times later, so the output computed from frame ``k``'s positions goes out
 in frame ``k + 1``, one sample later; the uplink is timed off each downlink
 packet by the platform's packet timer (``uplink_timing="downlink"``), as
-``host/control/spiloop.py`` (matched to the gateware) has it. The per-sample delays and the error trace are arrays
-(:class:`LoopTrace`), so that a later gateware run can be compared sample
-by sample.
+``host/control/spiloop.py`` (matched to the gateware) has it.
+
+The per-sample delays and the error trace are arrays (:class:`LoopTrace`),
+so that a gateware run can be compared sample by sample.
 """
 
 import math
@@ -213,7 +214,7 @@ class LoopTrace:
         return LoopTrace(self.config, self.fs, packets=self.packets, **kw)
 
 
-def _clocks(cfg):
+def clocks(cfg):
     """The ground and platform FPGA boards' oscillators."""
     return (lt.Clock(cfg.clk_hz, cfg.ppm_ground, PHASE_GROUND),
             lt.Clock(cfg.clk_hz, cfg.ppm_platform, PHASE_PLATFORM))
@@ -229,7 +230,7 @@ def spi_samples(frame_starts, ground):
 def _link_schedule(cfg, t_sample, t_out, duration, rng):
     """Latch, valid/apply times and loss flags of both links."""
     rate = cfg.bit_rate
-    ground, platform = _clocks(cfg)
+    ground, platform = clocks(cfg)
     inc, mod = lt.ratio(cfg.clk_hz, rate)
     to_latch = lt.TRIGGER_SYNC_CYCLES + -(-(lt.START_BITS * mod) // inc)
     info = {}
@@ -302,7 +303,7 @@ def run(cfg, plant, controller, reference, duration, *, injection=None, seed=1):
     t_sample = np.arange(n) / fs
     if cfg.port == "spi":
         # frame k starts at k / fs; its trigger is the sample; frame k + 1 carries the output
-        t_sample = spi_samples(t_sample, _clocks(cfg)[0])
+        t_sample = spi_samples(t_sample, clocks(cfg)[0])
         t_out = np.append(t_sample[1:], t_sample[-1] + 1 / fs)
     else:
         t_out = t_sample + cfg.compute_time

@@ -29,7 +29,7 @@ def test_spi_port_delays_are_the_gateware_matched_models(rate):
     cfg = study.config("both_spi", rate, ber=0.0)
     plant, move = Plant(), Move(stroke=0.01, speed=2.0, accel=1000.0, dwell=1e-3)
     tr = loop.run(cfg, plant, study.controller_for(cfg, plant), move, 0.02)
-    ground, platform = loop._clocks(cfg)
+    ground, platform = loop.clocks(cfg)
     # frame 0 comes before the ground board's reset (no packet): compare from frame 1
     tm = spiloop.schedule(np.arange(1, tr.t.size) / cfg.fs, ground, platform, rate, uplink_lead=UPLINK_LEAD,
                           counts_per_period=lt.PLATFORM_COUNTS_PER_PERIOD, motor=lt.MOTOR)
