@@ -200,16 +200,20 @@ def triple(stats):
 
 
 def lost(r):
-    """Frames of a run whose setpoints never reached the platform's DACs.
+    """Frames of a run whose setpoints never reached the platform.
 
-    A frame counts as taken when a DAC update shows its currents (the
-    bench's ``dac_delay_by_frame_us``, one entry per such frame, the
-    settling frames' included). In ``sync`` mode that is ``frames -
-    down_taken`` (one packet per frame); in ``free`` mode a frame's payload
-    goes out in one or two back-to-back packets, and it is lost only when
-    none of them got through.
+    A frame is taken when a DAC update shows its currents or an uplink
+    packet carries its enables back (the bench's ``dac_delay_by_frame_us``
+    and ``loop_delay_by_frame_us``; the enables of any 7 frames in a row
+    differ). In ``sync`` mode that is ``frames - down_taken`` (one packet per
+    frame); in ``free`` mode a frame's payload may go out in several
+    back-to-back packets or in none (superseded by the next frame before a
+    latch sends it). Either record alone undercounts: an answer lost on the
+    uplink, or a DAC update later than the bench looks (40 DAC updates,
+    255 us, which a free-running 0.768 Mbit/s frame can exceed).
     """
-    return r["frames"] - len(r["dac_delay_by_frame_us"])
+    taken = set(r["dac_delay_by_frame_us"]) | set(r["loop_delay_by_frame_us"])
+    return r["frames"] - len(taken)
 
 
 def figures(runs, extra=()):
