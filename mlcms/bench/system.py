@@ -59,11 +59,13 @@ LOSS_FRAMES = {False: 300, True: 10}
 #: the watchdog (8 packet periods: 769 us at 1.28 Mbit/s, 6.2 frames at 8 kHz;
 #: full: 14 frames, past twice that, so the bench also checks that the
 #: uplink reports the trip), then a garbage burst, and frames after each
-#: for the link to come back (the bench checks it). Both stop after frame 4,
-#: whose enables (motors 0 and 2) share one with frame 3's (motor 2): the
-#: bench times the trip to the first all-zero DAC update after the last good
-#: packet, and a frame that moves the only enable from one motor to another
-#: gives one 12 us after it (the time-shared commutator half way round).
+#: for the link to come back (the bench checks it). Both stuck faults start
+#: at frame 5, so the last good packet is frame 4's, whose enables (motors 0
+#: and 2) share one with frame 3's (motor 2): the bench times the trip to the
+#: first all-zero DAC update after the last good packet, and a frame that
+#: moves the only enable from one motor to another gives one 12 us after it
+#: (the time-shared commutator half way round; measured with the stuck
+#: downlink from frame 2).
 FAULT_RATE = 1_280_000
 FAULTS = {
     False: dict(frames=40, faults=[{"kind": "stuck", "direction": "down", "frame": 5, "frames": 14},
@@ -104,8 +106,9 @@ def sclk_hz_for(bit_rate):
     """The controller's SCLK at ``bit_rate``, Hz: the bench's 6 MHz, but at
     1.536 Mbit/s the nominal f_clk / 4 (6.189 MHz), the only SCLK whose 64
     bits are in before the synchronised transmitter latches, 16 bit times
-    after chip select (docs/spi-frame.md); with 6 MHz every frame is too slow
-    and the platform gets only substitutes (motors off)."""
+    after chip select (docs/spi-frame.md); with 6 MHz every frame comes in
+    after its latch (measured: the platform took only the all-zero idle
+    payload, motors off)."""
     return CLK_HZ / 4 if bit_rate > 1_280_000 else 6.0e6
 
 
