@@ -26,7 +26,7 @@ from contract.checks import check_int
 from .ground import GroundDesign
 from .platform import PlatformDesign
 
-__all__ = ["SystemTop", "DOMAINS"]
+__all__ = ["SystemTop", "DOMAINS", "NAME", "CLK_HZ", "simulation_top", "simulation_key"]
 
 #: The designs, in the order of their ports.
 DOMAINS = ("ground", "platform")
@@ -82,3 +82,23 @@ class SystemTop(wiring.Component):
                 else:
                     m.d.comb += inside.eq(value)
         return m
+
+
+#: The simulation top's Verilog name (and build folder prefix).
+NAME = "system"
+#: The thesis' oscillator (spec/system.md), both designs' nominal clock.
+CLK_HZ = 24_756_000
+
+
+def simulation_top(bit_rate=1_280_000):
+    """The top every system bench and design bench runs on: both designs at
+    the thesis' clock and ``bit_rate``, the ground design as on the ULX3S (with
+    the CPT primary selector), the platform design's defaults. One definition,
+    so that the suite, ``mlcms system``, ``mlcms bench system`` and ``mlcms
+    monitor --sim`` share one compile per bit rate."""
+    return SystemTop(clk_hz=CLK_HZ, bit_rate=bit_rate, ground={"selector": True})
+
+
+def simulation_key(bit_rate=1_280_000):
+    """The ``key`` of ``mlcms.toolchain.run_bench`` for :func:`simulation_top`."""
+    return (NAME, CLK_HZ, bit_rate)

@@ -154,7 +154,7 @@ def run_sim(args, display):
     import tempfile
     from pathlib import Path
 
-    from firmware.system import SystemTop
+    from firmware.system import NAME, simulation_key, simulation_top
 
     from .. import toolchain
 
@@ -169,14 +169,12 @@ def run_sim(args, display):
 
         def simulate():
             try:
-                # the ground design inside the system top: the suite's compile of the
-                # benches (sim/firmware/view.py's system_top; mlcms imports no sim module)
-                toolchain.run_bench("system", lambda: SystemTop(clk_hz=24_756_000, bit_rate=1_280_000,
-                                                                ground={"selector": True}),
-                                    "sim.driver.driver_bench", testcase="monitor_samples_the_ground_design",
+                # the ground design inside the system top: the suite's compile of the benches
+                toolchain.run_bench(NAME, simulation_top, "sim.driver.driver_bench",
+                                    testcase="monitor_samples_the_ground_design",
                                     params={"monitor": {"count": args.count, "interval": args.interval,
                                                         "result": str(result)}},
-                                    key=("system", 24_756_000, 1_280_000))
+                                    key=simulation_key())
             except BaseException as e:  # reported below, in the main thread
                 failure.append(e)
 

@@ -29,17 +29,17 @@ SYSTEM_NAME = "system"
 
 
 def system_top(bit_rate=BIT_RATE):
-    """Both designs at the thesis' clock and ``bit_rate`` (bit/s; the benches
-    of the designs run at the thesis' 1.28 Mbit/s), the ground design as on
-    the ULX3S (with the CPT primary selector), the platform design's defaults."""
-    from firmware.system import SystemTop
+    """:func:`firmware.system.simulation_top` (the designs' benches run at 1.28 Mbit/s)."""
+    from firmware.system import simulation_top
 
-    return SystemTop(clk_hz=CLK_HZ, bit_rate=bit_rate, ground={"selector": True})
+    return simulation_top(bit_rate)
 
 
 def system_key(bit_rate=BIT_RATE):
     """The ``key`` of ``mlcms.toolchain.run_bench`` for :func:`system_top`: one emit per process."""
-    return (SYSTEM_NAME, CLK_HZ, bit_rate)
+    from firmware.system import simulation_key
+
+    return simulation_key(bit_rate)
 
 
 #: :func:`system_key` of the benches' top.

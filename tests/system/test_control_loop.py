@@ -7,7 +7,6 @@ import json
 
 from mlcms.toolchain import run_bench
 
-CLK_HZ = 24_756_000
 BIT_RATE = 1_280_000
 #: 20 ms of loop time: the move (18 ms from the first frame) and 2 ms of settling.
 FRAMES = 160
@@ -15,12 +14,12 @@ FRAMES = 160
 
 def run(tmp_path, **params):
     """One control-loop run on the system bench's build; returns its figures."""
-    from firmware.system import SystemTop
+    from firmware.system import NAME, simulation_key, simulation_top
 
     result = (tmp_path / "control.json").resolve()
-    run_bench("system", lambda: SystemTop(clk_hz=CLK_HZ, bit_rate=BIT_RATE, ground={"selector": True}),
-              "sim.system.control_bench", params={**params, "bit_rate": BIT_RATE, "result": str(result)},
-              key=("system", CLK_HZ, BIT_RATE))
+    run_bench(NAME, lambda: simulation_top(BIT_RATE), "sim.system.control_bench",
+              params={**params, "bit_rate": BIT_RATE, "result": str(result)},
+              key=simulation_key(BIT_RATE))
     return json.loads(result.read_text())
 
 
