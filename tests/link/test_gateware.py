@@ -55,8 +55,8 @@ def test_receiver_zero_bit_errors_with_offset_and_jitter(sim_name, offset, jitte
            long_runs=[f"{p:x}" for p in payloads])
 
 
-# The shipped receiver (thesis clock, fractional 16x tick, START tolerance 1)
-# is one build for both of these.
+# The shipped receiver (thesis clock, fractional 16x tick, START tolerance 1):
+# these run on the loopback's build at 1.28 Mbit/s (tests/link/helpers.py).
 def test_receiver_fractional_tick_thesis_clock(sim_name):
     run_rx("test_clean_packets_are_received_bit_for_bit", clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000,
            start_tolerance=1)
