@@ -8,7 +8,7 @@
     host bus model (LiveBus, sim/system/cpt_bus.py) <-- primary in use, coupling map
         |  V_bus  (one step per real 50 us sample, compressed)      ^ secondary short
         v                                                           |
-    AD7476A model -> platform design: ADC interface -> BufferController -> cpt_switch__short
+    AD7476A (lean: sim/system/cpt_adc.py) -> platform design: ADC interface -> BufferController -> cpt_switch__short
 
 The thesis' long-stroke move (ch. 7.5.3, ``docs/cpt.md``) lasts 2 s with a
 30 ms dead time; the system simulates about 0.5 ms per wall second, so the
@@ -46,7 +46,12 @@ cycles), ``baud`` (the build's), ``trajectory`` (a JSON file of
 :func:`sim.system.cpt_trajectory.simulate`: the platform's x(t) from the
 actuator's 6-DOF simulation, which the selector then follows; the host
 checks run on it too, :func:`sim.system.cpt_trajectory.host_run`, and
-each hand-over also reports the scenario's reference time), ``until_s`` (stop at this real time, s:
+each hand-over also reports the scenario's reference time), ``adc`` (``"full"``: ``sim.motion.spi_devices.AD7476A`` with its timing
+checks at every SCLK edge; otherwise ``sim/system/cpt_adc.py``'s lean
+responder, the same frames at half the wake-ups), ``manipulator`` (a dict
+of :class:`sim.system.cpt_manipulator.BeamLink`'s config, ``{}`` for the
+defaults: the beam's motors over the link, the bus load from the currents
+the platform applies; unset: the scenario's loads), ``until_s`` (stop at this real time, s:
 for trying things), ``progress`` (a file: a line per 5 % of the
 run), ``result`` (a JSON file for the figures).
 """
@@ -67,7 +72,10 @@ from host.driver import Driver
 from sim.driver.transport import CocotbTransport
 from sim.harness import Bench, params
 from sim.motion.spi_devices import AD7476A
+from sim.system.cpt_adc import LeanAD7476A
+from host.platform.watchdog import timeout_cycles
 from sim.system.cpt_bus import LiveBus, ScenarioPlant
+from sim.system.cpt_manipulator import BeamLink
 from sim.system.cpt_trajectory import host_run, load as load_trajectory
 
 P = params()
@@ -79,6 +87,8 @@ ADC_PERIOD = int(P.get("adc_sample_period", 248))
 BAUD = int(P.get("baud", 3_000_000))
 #: Stop the run at this real time, s (the whole scenario by default).
 UNTIL = P.get("until_s")
+#: The manipulator's beam over the link (sim/system/cpt_manipulator.py), or None.
+MANIPULATOR = P.get("manipulator")
 COILS = 6
 PERIOD_PS = 2 * int(round(1e12 / CLK_HZ / 2))
 #: The ADC transfer the buffer controller assumes (12 bits, 2.5 V, 1/30), its defaults as shipped.
@@ -123,7 +133,7 @@ class Levels:
         dut.ground__spi__sclk.value = 0
         dut.ground__spi__copi.value = 0
         self.transport = CocotbTransport(dut.ground__uart__rx, dut.ground__uart__tx, baud=BAUD)
-        self.adc = AD7476A(Pins(cs_n=dut.platform__adc__cs_n, sclk=dut.platform__adc__sclk,
+        self.adc = (AD7476A if P.get("adc") == "full" else LeanAD7476A)(Pins(cs_n=dut.platform__adc__cs_n, sclk=dut.platform__adc__sclk,
                                 sdata=dut.platform__adc__sdata), self.code)
         self.enable = [getattr(dut, f"ground__cpt_primary__enable{i}") for i in range(COILS)]
         self.mode = [getattr(dut, f"ground__cpt_primary__mode{i}") for i in range(COILS)]
@@ -149,6 +159,10 @@ class Levels:
         await self.gb.start()
         # the scenario's t = 0: the ground design (its selector) out of reset
         self.t0 = self.gb.t0
+        self.beam = None
+        if MANIPULATOR is not None:
+            self.beam = BeamLink(self, MANIPULATOR, CLK_HZ, S)
+            self.beam.start()
         cocotb.start_soon(self.watch())
 
     def masks(self):
@@ -184,7 +198,8 @@ class Levels:
             en = sum(int(h.value) << c for c, h in enumerate(self.enable))
             active = en.bit_length() - 1 if en else -1
             k = plant.coupling(i, active) if active >= 0 else 0.0
-            bus.step(active, k, int(self.short.value), plant.load(i))
+            load = plant.load(i) if self.beam is None else self.beam.load(i)
+            bus.step(active, k, int(self.short.value), load)
             if progress is not None and i % tick == 0:
                 progress.write(f"{i} {self.samples}\n")
         if progress is not None:
@@ -319,7 +334,8 @@ def analyse(lv, writes, config, check):
     # it. The minimum also depends on where in the band the hand-over began:
     # its range is that of a start anywhere in the band with any lag up to
     # lag_bound.
-    loads = lv.plant.loads
+    # with the manipulator over the link, the loads the platform's currents made
+    loads = lv.plant.loads if lv.beam is None else np.array(lv.bus.trace["p_load"])
     window = int(round(s.dead_time / dt))
     energy = [0.5 * s.capacitance * (a * a - b * b) for a, b in drops]
     host_energy = [0.5 * s.capacitance * (a * a - b * b) for a, b in host_drops]
@@ -389,6 +405,10 @@ async def levels(dut):
         """The driver, as a PC would: the platform position, written as it moves."""
         d = Driver(transport)
         config = d.config()
+        if lv.beam is not None:
+            # the SPI frame's payload, one downlink packet per frame
+            d.configure(free_running=False, source="spi")
+            config["configured_us"] = (transport.clock() * 1e12 - lv.t0) * 1e-6
         writes = []
         while True:
             t = lv.real(transport.clock() * 1e12)
@@ -403,6 +423,14 @@ async def levels(dut):
     await integrate
     check = Checks()
     r = analyse(lv, writes, config, check)
+    if lv.beam is not None:
+        first = lv.beam.first_ps * 1e-6
+        check(config["configured_us"] < first,
+              f"the driver configured the link at {config['configured_us']:.1f} us, "
+              f"after the first frame at {first:.1f} us")
+        r["manipulator"] = lv.beam.analyse(
+            check, timeout_cycles(CLK_HZ, lv.beam.bit_rate, 8) * lv.pb.period_ps)
+        r["configured_us"] = config["configured_us"]
     result = {"compression": S, "clk_hz": CLK_HZ,
               "selector_times_s": [DEAD_TIME, RELAY_TIME],
               "adc_sample_period": ADC_PERIOD, "baud": BAUD, "adc_sample_real_us": ADC_PERIOD / CLK_HZ * S * 1e6,

@@ -21,9 +21,12 @@ fed with the trajectory's position codes and the host bus, as
 :func:`host.cpt.scenario.run` does them, so the bench's checks hold the
 gateware to the host models on the same x(t).
 
-Command (progress on stderr)::
+Commands (progress on stderr)::
 
     .venv/bin/python -m sim.system.cpt_trajectory [--quick] [--out build/system-cpt/trajectory-6dof.json]
+    .venv/bin/python -m sim.system.cpt_trajectory --bench [--quick]   # then the levels bench on it
+
+:func:`measure_six_dof` is the second as a function (for ``mlcms bench``).
 """
 
 import argparse
@@ -37,7 +40,7 @@ import numpy as np
 
 from contract.checks import check_bool, check_real
 
-__all__ = ["DEFAULT_PATH", "simulate", "load", "host_run", "crossing"]
+__all__ = ["DEFAULT_PATH", "default_path", "simulate", "load", "host_run", "crossing", "measure_six_dof"]
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Where :func:`simulate` writes by default (the bench's ``trajectory`` param).
@@ -215,15 +218,95 @@ def host_run(scenario, receiver, t, x, reference=None):
     return ScenarioResult(s, bus.t, xs, ref.beam_accel, bus, handovers, windows)
 
 
+def default_path(quick=False):
+    """:data:`DEFAULT_PATH`, or ``trajectory-6dof-quick.json`` beside it for ``quick``."""
+    return DEFAULT_PATH.with_name("trajectory-6dof-quick.json") if quick else DEFAULT_PATH
+
+
+def measure_six_dof(out_dir=None, quick=False, manipulator=None, progress=True, fresh=False, path=None):
+    """The levels bench on the 6-DOF trajectory: the figures to compare.
+
+    The trajectory is ``path`` (default :func:`default_path`) if it is there
+    and ``fresh`` is false, else :func:`simulate` writes it there. Then one run of the bench (``sim.system.cpt_levels.run_levels``,
+    compile cached in ``build/sim``) with it as ``trajectory``.
+
+    Returns
+    -------
+    dict: ``handovers`` (each with ``reference_s``: the host-only scenario on
+    its profile, ``host_s``: the host models on the 6-DOF x, ``bench_s``: the
+    gateware; ``host_lag_ms`` = ``host_s - reference_s``, the 6-DOF tracking
+    lag on the selector's 50 us grid), the trajectory's crossings
+    (``cross_right``, ``cross_left``), bus minima, ``failed`` (the bench's
+    failed checks: empty when it passed).
+    """
+    import threading
+
+    from sim.system.cpt_levels import run_levels
+
+    out_dir = Path(out_dir) if out_dir else ROOT / "build" / "system-cpt-6dof"
+    path = Path(path) if path else default_path(quick)
+    if fresh or not path.exists():
+        traj = simulate(path, quick=quick, progress=progress)
+    else:
+        traj = json.loads(path.read_text())
+        if progress:
+            print(f"cpt_trajectory: the 6-DOF trajectory from {path}", file=sys.stderr, flush=True)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    prog = out_dir / "progress.txt"
+    prog.write_text("")
+    stop = threading.Event()
+
+    def follow():
+        from mlcms.progress import bar
+        with bar(None, "levels bench (real-time samples)", enabled=progress) as b:
+            done = 0
+            while not stop.wait(2.0):
+                lines = prog.read_text().split()
+                if len(lines) >= 2:
+                    n, total = int(lines[-2]), int(lines[-1])
+                    b.total = total
+                    b.update(n - done)
+                    done = n
+
+    watcher = threading.Thread(target=follow, daemon=True)
+    watcher.start()
+    params = {"trajectory": str(path.resolve()), "progress": str(prog.resolve())}
+    if manipulator is not None:
+        params["manipulator"] = manipulator
+    try:
+        try:
+            r = run_levels(out_dir, **params)
+        except AssertionError:
+            r = json.loads((out_dir / "cpt-levels.json").read_text())
+    finally:
+        stop.set()
+        watcher.join()
+    keys = ("handovers", "min_bus_v", "host_min_bus_v", "reference_min_bus_v", "handover_drops_v",
+            "host_handover_drops_v", "reference_handover_drops_v", "lag_bound_ms", "failed",
+            "wall_s", "sim_ms")
+    out = {k: r[k] for k in keys}
+    out.update({k: traj[k] for k in ("cross_right", "cross_left", "peak_x_error_um", "quick")})
+    if "manipulator" in r:
+        out["manipulator"] = {k: v for k, v in r["manipulator"].items() if k != "updates"}
+    return out
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m sim.system.cpt_trajectory",
                                 description="The CPT long stroke from the actuator's 6-DOF simulation.")
     p.add_argument("--quick", action="store_true", help="the study's quick (2 mm) tables")
-    p.add_argument("--out", default=str(DEFAULT_PATH), help="JSON file (default %(default)s)")
+    p.add_argument("--out", default=None,
+                   help=f"JSON file (default {DEFAULT_PATH}, with --quick trajectory-6dof-quick.json beside it)")
+    p.add_argument("--bench", action="store_true",
+                   help="then run the levels bench on it (the trajectory file reused if there), "
+                        "with the manipulator's beam over the link")
     args = p.parse_args(argv)
-    out = Path(args.out)
+    out = Path(args.out) if args.out else default_path(args.quick)
     if out.is_dir():
         p.error(f"--out must be a file, not the folder {str(out)!r}")
+    if args.bench:
+        print(json.dumps(measure_six_dof(quick=args.quick, manipulator={}, path=out), indent=1))
+        return
     r = simulate(out, quick=args.quick)
     print(json.dumps({k: v for k, v in r.items() if k not in ("t_s", "x_m", "x_ref_m")}, indent=1))
 

@@ -2,57 +2,31 @@
 ``docs/cpt.md``) through both designs, time-compressed
 (``sim/system/cpt_bench.py``; ``docs/system-cpt.md``)."""
 
-import json
-
 import numpy as np
 import pytest
 
 from host.cpt.scenario import Scenario, default_receiver, run as run_scenario
-from mlcms.toolchain import run_bench
 from sim.system.cpt_bus import LiveBus, ScenarioPlant
+from sim.system.cpt_levels import CLK_HZ, COMPRESSION, SELECTOR_TIMES, run_levels
+from sim.system.cpt_trajectory import crossing, host_run
 
-CLK_HZ = 24_756_000
-#: Real time runs this many times faster in the bench.
-COMPRESSION = 100.0
-#: One bus conversion every 50 cycles: 2.02 us, 202 us of real time (the host steps 50 us).
-ADC_SAMPLE_PERIOD = 50
-#: The thesis' dead time and the scenario's relay time, compressed.
-SELECTOR_TIMES = (30e-3 / COMPRESSION, 5e-3 / COMPRESSION)
-#: The UART near its fastest (4.1 cycles per bit; the core's minimum is 4): a position
-#: every 35 us, 3.5 ms of real time (3 Mbaud: 7 ms).
-BAUD = 6_000_000
+__all__ = ["run_levels"]      # the docs' commands import it from here too
 
 
-def run_levels(tmp_path, selector_times=SELECTOR_TIMES, **params):
-    """One compressed run of the scenario through both designs; its figures.
-
-    ``selector_times`` (s): the build's, for a mutant (the host scenario keeps 30 ms / 5 ms).
-    """
-    from firmware.system import SystemTop
-
-    result = (tmp_path / "cpt-levels.json").resolve()     # the simulator runs elsewhere
-
-    def design():
-        return SystemTop(clk_hz=CLK_HZ, ground={"selector": True, "selector_times": selector_times,
-                                                    "baud": BAUD},
-                         platform={"adc_sample_period": ADC_SAMPLE_PERIOD})
-
-    run_bench("system_cpt", design, "sim.system.cpt_bench",
-              params={"clk_hz": CLK_HZ, "compression": COMPRESSION, "selector_times": selector_times,
-                      "adc_sample_period": ADC_SAMPLE_PERIOD, "baud": BAUD,
-                      "result": str(result), **params},
-              key=("system_cpt", CLK_HZ, COMPRESSION, ADC_SAMPLE_PERIOD, BAUD, tuple(selector_times)))
-    return json.loads(result.read_text())
+@pytest.fixture(scope="module")
+def host():
+    """The host-only scenario at its defaults: ``(scenario, receiver, result)``."""
+    s = Scenario()
+    receiver = default_receiver(s)
+    return s, receiver, run_scenario(s, receiver)
 
 
 # ---------------------------------------------------------------- the compression
 
-def test_compressed_bus_gives_the_host_scenarios_voltages():
+def test_compressed_bus_gives_the_host_scenarios_voltages(host):
     """C / S and dt / S: stepped live with the host scenario's primaries and
     switch states, the bus is the host's ``simulate_bus`` trace to rounding."""
-    s = Scenario()
-    receiver = default_receiver(s)
-    host = run_scenario(s, receiver)
+    s, receiver, host = host
     plant = ScenarioPlant(host)
     bus = LiveBus(receiver, s.capacitance, s.dt, s.v_start, COMPRESSION)
     assert bus.capacitance == pytest.approx(s.capacitance / COMPRESSION)
@@ -97,6 +71,63 @@ def test_ground_design_selector_times_in_cycles():
     assert (fast["dead_time"], fast["mode_lead"]) == (round(300e-6 * CLK_HZ), round(50e-6 * CLK_HZ))
 
 
+# ---------------------------------------------------------------- the 6-DOF path and the beam
+
+def test_host_run_on_the_reference_profile_is_the_host_scenario(host):
+    """The host models on a given x(t) (the 6-DOF path's) reproduce
+    ``host.cpt.scenario.run`` exactly when that x(t) is the reference profile."""
+    s, receiver, ref = host
+    h = host_run(s, receiver, np.arange(len(ref.x)) * s.dt, ref.x, reference=ref)
+    assert np.array_equal(h.bus.active, ref.bus.active)
+    assert np.array_equal(h.bus.v, ref.bus.v)
+    assert h.dead_windows == ref.dead_windows == [(10001, 10601), (30143, 30743)]
+
+
+def test_host_run_moves_the_hand_over_with_the_trajectory(host):
+    """The platform 2 ms behind the profile: the host selector hands over 2 ms
+    later (to its 50 us sample), the dead window the same length."""
+    s, receiver, ref = host
+    t = np.arange(len(ref.x)) * s.dt
+    h = host_run(s, receiver, t + 2e-3, ref.x, reference=ref)
+    (a0, b0), (a1, b1) = ref.dead_windows[0], h.dead_windows[0]
+    assert (a1 - a0, b1 - a0) == (40, b0 - a0 + 40)
+
+
+def test_crossing_of_a_line():
+    t = np.array([0.0, 1.0, 2.0])
+    assert crossing(t, [0.0, 2.0, 4.0], 3.0, True) == pytest.approx(1.5)
+    assert crossing(t, [4.0, 2.0, 0.0], 1.0, False) == pytest.approx(1.5)
+    assert crossing(t, [0.0, 2.0, 4.0], 5.0, True) is None
+
+
+def test_beam_speed_gives_the_scenarios_loads(host):
+    """The beam's speed integrated from its acceleration reproduces every
+    load of the host scenario through ``motor_power`` (the mechanical term
+    needs the speed: wrong by 1 % it would be off by up to 0.4 W)."""
+    from host.cpt.scenario import motor_power
+    from sim.system.cpt_manipulator import beam_speed
+
+    s, _, ref = host
+    v = beam_speed(ref)
+    p = [s.electronics + motor_power(s, float(vi), float(ai)) for vi, ai in zip(v, ref.beam_accel)]
+    assert np.max(np.abs(np.array(p) - ref.bus.p_load)) < 1e-3
+    assert np.max(np.abs(v)) == pytest.approx(s.beam_speed, rel=1e-4)
+
+
+def test_applied_load_by_hand():
+    """Equal currents: the scenario's load at the acceleration they give;
+    opposite currents (no force): the copper of both three-phase motors,
+    ``2 x 1.5 R I^2``, and the idle power: 5 + 10 + 3 x 22.6 = 82.8 W at 1 A."""
+    from host.cpt.scenario import motor_power
+    from sim.system.cpt_manipulator import applied_load
+
+    s = Scenario()
+    i = s.beam_mass * 10.0 / (2 * s.motor_constant)
+    assert applied_load(s, 0.3, i, i) == pytest.approx(s.electronics + motor_power(s, 0.3, 10.0))
+    assert applied_load(s, 0.3, 1.0, -1.0) == pytest.approx(82.8)
+    assert applied_load(s, 0.3, 0.0, 0.0) == pytest.approx(15.0)
+
+
 # ---------------------------------------------------------------- the levels together
 
 def test_long_stroke_hands_over_as_the_host_scenario_through_both_designs(tmp_path):
@@ -108,7 +139,7 @@ def test_long_stroke_hands_over_as_the_host_scenario_through_both_designs(tmp_pa
     range the host model gives for the hysteresis phase and the lag, the
     energy the loads take in it the scenario's over the host's window moved by
     that lag, the bus never below 53.1 V."""
-    r = run_levels(tmp_path)
+    r = run_levels(tmp_path, manipulator={})
     h = r["handovers"]
     # the start-up dead time, then 86 (index 1) -> right-hand coil (4) -> 86
     assert [(x["from"], x["to"]) for x in h] == [(-1, 1), (1, -1), (-1, 4), (4, -1), (-1, 1)]
@@ -132,3 +163,10 @@ def test_long_stroke_hands_over_as_the_host_scenario_through_both_designs(tmp_pa
     assert r["host_min_bus_v"] == pytest.approx(r["host_handover_drops_v"][0][1], abs=1e-3)
     assert r["dead_time_cycles"] == round(300e-6 * CLK_HZ)
     assert r["switch_changes"] > 50                   # the buffer gateware did hold the band
+    # the beam over the link: every applied word a frame's, the loads on the bus
+    # the commanded currents' at the measured delays (analyse's checks, above)
+    m = r["manipulator"]
+    assert m["frames"] >= 150 and m["unexplained_updates"] == 0 and m["dac_updates_decoded"] > 500
+    assert m["peak_word"] == round(1.5 * 10.0 / (2 * 8.1) / 15.3 * 32767)   # 0.926 A at 10 m/s^2
+    assert len(m["deadtime_energy_predicted"]) == 2
+    assert r["configured_us"] < 200.0
