@@ -44,10 +44,11 @@ import threading
 import time
 from pathlib import Path
 
+from firmware.system import CLK_HZ, NAME
+
 #: The thesis' bit rates (spec/system.md), bit/s.
 RATES = (768_000, 1_024_000, 1_280_000, 1_536_000)
 MODES = ("sync", "free")
-CLK_HZ = 24_756_000
 #: The crystals' offsets, ground and platform (the issue: +-50 ppm at least).
 PPM = (50.0, -50.0)
 #: Frames per run, full and quick.
@@ -80,11 +81,11 @@ class RunFailed(RuntimeError):
 
 
 def design(bit_rate):
-    """The system top of the tests (``tests/system/helpers.py``): the same
-    parameters, so the same compiled design (one per bit rate, cached)."""
-    from firmware.system import SystemTop
+    """The system benches' one top (``firmware.system.simulation_top``), so
+    that the suite and these commands share one compile per bit rate."""
+    from firmware.system import simulation_top
 
-    return SystemTop(clk_hz=CLK_HZ, bit_rate=bit_rate, ground={"selector": True})
+    return simulation_top(bit_rate)
 
 
 #: One emit at a time (Amaranth elaborates in this process; runs go two at a
@@ -160,11 +161,11 @@ def run(bit_rate, mode, frames, *, ber=0.0, faults=(), seed=1, ppm=PPM, sclk_hz=
             try:
                 with _EMIT_LOCK:
                     if bit_rate not in _VERILOG:
-                        _VERILOG[bit_rate] = toolchain.emit(design(bit_rate), "system")
+                        _VERILOG[bit_rate] = toolchain.emit(design(bit_rate), NAME)
                 state["phase"] = "compile"
-                build_dir = toolchain.compile_design("system", {"system.v": _VERILOG[bit_rate]}, "system")
+                build_dir = toolchain.compile_design(NAME, {f"{NAME}.v": _VERILOG[bit_rate]}, NAME)
                 state["phase"] = "configure"
-                toolchain.simulate(build_dir, "system", "sim.system.system_bench", params=params)
+                toolchain.simulate(build_dir, NAME, "sim.system.system_bench", params=params)
             except BaseException as e:       # handed to the caller's thread
                 state["error"] = e
 
