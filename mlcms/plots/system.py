@@ -29,6 +29,7 @@ def delays(fig_data):
     """Loop and DAC delay per bit rate and mode (mean, min-max bars; the modes
     shifted apart along the rate axis) beside the prediction and the thesis
     (table 6.2, 270 us); the loop's jitter beside table 6.3."""
+    from firmware.system import CLK_HZ
     from host.control.study import THESIS_DELAY_ESTIMATE_US, THESIS_JITTER_US
 
     fig, ax = figure(1, 2, figsize=(11, 4.4))
@@ -53,7 +54,7 @@ def delays(fig_data):
     tr = sorted(THESIS_JITTER_US)
     ax[1].semilogy(np.array(tr) / 1e6, [THESIS_JITTER_US[r] for r in tr], "s--", color="0.5",
                    label="thesis table 6.3 (free running)")
-    ax[1].axhline(1e6 / 24_756_000, color="k", lw=0.8, ls=":", label="one clock cycle (40.4 ns)")
+    ax[1].axhline(1e6 / CLK_HZ, color="k", lw=0.8, ls=":", label=f"one clock cycle ({1e9 / CLK_HZ:.1f} ns)")
     ax[0].set_xlabel("bit rate [Mbit/s]")
     ax[0].set_ylabel("delay after the frame's last setpoint bit [us]")
     ax[0].set_ylim(0, 560)
