@@ -2,7 +2,8 @@
 
 ::
 
-    scenario trajectory (host/cpt/scenario.py) --Driver.selector_position--> UART
+    platform x(t): the scenario's (host/cpt/scenario.py) or the 6-DOF simulation's
+    (``trajectory``, sim/system/cpt_trajectory.py) --Driver.selector_position--> UART
         -> ground design: register map -> PrimarySelector -> cpt_primary enable*, mode*
                                                                    |  (pins, recorded)
     host bus model (LiveBus, sim/system/cpt_bus.py) <-- primary in use, coupling map
@@ -18,8 +19,11 @@ capacitor and step (``C / S``, ``dt / S``: the same voltages,
 ``sim/system/cpt_bus.py``). The platform's buffer controller runs as
 shipped (10 us holds, 1 ms ADC watchdog) with a conversion every
 ``adc_sample_period`` cycles of the build. The manipulator's loads are the
-scenario's (not sent over the link here). The driver writes positions back
-to back over the simulated UART as the platform moves.
+scenario's, or with ``manipulator`` those of the currents the platform
+applies, commanded over the SPI port and the radio at the link's real rate
+(``sim/system/cpt_manipulator.py``: a frame every 125 us of simulated time
+is one every 12.5 ms of the scenario's at S = 100). The driver writes
+positions back to back over the simulated UART as the platform moves.
 
 Checks, against the host-only scenario (:func:`host.cpt.scenario.run`, run
 here at its defaults) with times scaled back to real time:

@@ -138,7 +138,10 @@ def test_long_stroke_hands_over_as_the_host_scenario_through_both_designs(tmp_pa
     after it), never two primaries on, each hand-over's bus minimum within the
     range the host model gives for the hysteresis phase and the lag, the
     energy the loads take in it the scenario's over the host's window moved by
-    that lag, the bus never below 53.1 V."""
+    that lag, the bus never below 53.1 V; and at the same time the beam's two
+    motors commanded over the SPI port and the radio, every applied DAC word
+    a frame's, the bus load from the applied currents, the dead-window
+    energy the commanded currents' at the measured delays."""
     r = run_levels(tmp_path, manipulator={})
     h = r["handovers"]
     # the start-up dead time, then 86 (index 1) -> right-hand coil (4) -> 86
