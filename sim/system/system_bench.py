@@ -63,6 +63,7 @@ from contract.payload import DOWNLINK, MOTORS, UPLINK, pack, unpack
 from firmware.platform import MOTOR_COUNTS_PER_PERIOD
 from host.driver import Driver
 from host.driver import spi as spiframe
+from host.ground import spi_frame as spiframe_timing
 from host.link.packet import PACKET_BITS
 from host.link.receiver import Receiver
 from host.motion.commutator import CommutatorModel, MultiCommutatorModel
@@ -90,7 +91,10 @@ SEED = int(P.get("seed", 1))
 #: Frames after the start (and after a fault) that the delay figures leave out.
 SETTLE = int(P.get("settle_frames", 4))
 #: SCLK of the controller: below f_clk / 4 (docs/spi-frame.md).
-SCLK_HZ = float(P.get("sclk_hz", 6.0e6))
+#: Default 6 MHz, or faster where the frame's 64 bits would not be in before
+#: the latch (f_clk / 4 at most: at 1.536 Mbit/s exactly that).
+SCLK_HZ = float(P.get("sclk_hz", min(spiframe_timing.max_sclk_hz(CLK_HZ),
+                                     max(6.0e6, spiframe_timing.required_sclk_hz(CLK_HZ, BIT_RATE)))))
 #: The frame length: the downlink payload and the uplink age (96 bits).
 FRAME_BITS = 8 * spiframe.MIN_BYTES
 #: The watchdog's default (docs/watchdog.md): 8 packet periods.
@@ -392,7 +396,10 @@ def analyse(sysm):
         nxt = valid_c[idx + 1] if idx + 1 < len(valid_c) else n_p
         if nxt - valid_c[idx] > sysm.timeout + window:
             t_last = down_t[idx]
-            off = next((t for t, m in applied if t > t_last and m == "off"), None)
+            # the watchdog's zero: the first all-zero update once the timeout has run
+            # (a frame moving the only enable to another motor makes one earlier)
+            t_trip = t_last + (sysm.timeout - 1) * pp
+            off = next((t for t, m in applied if t >= t_trip and m == "off"), None)
             assert off is not None, f"motors not off after the last good packet at {t_last} ps"
             watchdog_us.append((off - t_last) / 1e6)
             limit_us = (sysm.timeout + window) * pp / 1e6
@@ -405,7 +412,9 @@ def analyse(sysm):
         t_end = f["rises"][63]
         while ui < len(applied) and applied[ui][0] <= t_end:
             ui += 1
-        for t, m in applied[ui:ui + 40]:
+        for t, m in applied[ui:]:
+            if t - t_end > 4 * PACKET_BITS * 1e12 / BIT_RATE + sysm.control_ps:
+                break
             if m == f["k"]:
                 dac_delay[f["k"]] = (t - t_end) / 1e6
                 break
@@ -513,7 +522,7 @@ def check_faults(sysm, r):
                     f"{f}: the uplink's age never passed {timeout_us:.0f} us: {[p['age_us'] for p in during]}"
         back = [k for k in range(k1, FRAMES) if k in r["dac_delay"] and k in r["loop"]]
         # on a noisy channel a frame may be lost to bit errors as any other
-        noisy = BER > 0 or BURST
+        noisy = bool(BER > 0 or BURST)
         assert back and back[0] <= k1 + SETTLE + 3 * noisy, f"{f}: the link did not come back (frames {back[:3]})"
         after = [k for k in range(k1 + SETTLE, FRAMES) if k in steady]   # not in another fault
         lost = [k for k in after if k not in r["dac_delay"] or k not in r["loop"]]
@@ -577,6 +586,10 @@ async def system(dut):
         f"ground link counters {got}, host model {lo} .. {hi} during the read"
     up = r["up"]
     recovered = check_faults(s, r)
+    if not (BER > 0 or BURST or FAULTS):
+        # a clean channel: every frame after the start-up reaches the DAC and is answered
+        lost = sorted(k for k in steady if k not in r["dac_delay"] or k not in r["loop"])
+        assert not lost, f"clean channel, frames not applied or not answered: {lost} (SCLK {SCLK_HZ:.0f} Hz)"
     result = {
         "mode": MODE, "bit_rate": BIT_RATE, "frames": FRAMES, "control_hz": CONTROL_HZ, "ber": BER,
         "ppm": PPM, "settle_frames": SETTLE, "steady_frames": len(steady),
