@@ -359,8 +359,8 @@ def analyse(lv, writes, config, check):
         spans.append({"energy_at_lag_j": [min(at), max(at)], "energy_any_lag_j": [min(e), max(e)],
                       "min_v": [v_lo, v_hi]})
         check(min(at) - 1e-9 <= e_bench <= max(at) + 1e-9,
-              f"the loads took {e_bench:.4f} J in a dead window, the scenario's "
-              f"{min(at):.4f}..{max(at):.4f} J over its window moved by the lag")
+              f"the loads took {e_bench:.4f} J in a dead window, the same loads "
+              f"{min(at):.4f}..{max(at):.4f} J over the host's window moved by the lag")
         check(v_lo <= b_min <= v_hi,
               f"hand-over minimum {b_min:.3f} V, the host model's range {v_lo:.3f}..{v_hi:.3f} V")
     short = np.array(lv.bus.trace["short"], int)

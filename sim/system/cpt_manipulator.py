@@ -268,10 +268,12 @@ class BeamLink:
         host = lv.plant.loads[:len(p)]
         # frame end -> the first decoded update that shows its words on both motors
         delays = []
+        changed = 0
         ui = 0
         for prev, f in zip(frames, frames[1:]):
             if f["word"] == prev["word"]:
                 continue
+            changed += 1
             v = self.v_word(f["word"])
             while ui < len(self.updates) and self.updates[ui][0] <= f["end"]:
                 ui += 1
@@ -314,6 +316,8 @@ class BeamLink:
             "dac_delay_us": {"min": min(delays) * 1e-6, "max": max(delays) * 1e-6,
                              "mean": float(np.mean(delays)) * 1e-6} if delays else None,
             "deadtime_energy_predicted": spans,
+            # frames with a new word whose words never showed on both motors (lost packets)
+            "new_words": changed, "new_words_not_applied": changed - len(delays),
             "peak_word": max(abs(f["word"]) for f in frames) if frames else 0,
             "faults": [list(x) for x in self.down.faults], "errors_injected": self.down.errors,
             "fault_to_zero_us": cut, "zero_updates": len(off),
