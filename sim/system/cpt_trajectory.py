@@ -104,8 +104,9 @@ def simulate(path=DEFAULT_PATH, quick=False, y=0.014, airgap=0.001, progress=Tru
     ref_run = run(s)
     ts = np.arange(len(ref_run.x)) * s.dt
     xs = np.asarray(ref_run.x, float)
-    say(f"{'quick' if quick else 'production'} field grid and tables "
-        "(build/actuator/cache; a build takes about 15 min on this machine)")
+    say(f"{'quick' if quick else 'production'} field grid and tables from build/actuator/cache, "
+        "built if missing (docs/actuator.md, this machine: 932 s for the production tables, "
+        "4 min for the whole quick study)")
     study = Study(quick=quick, cache_dir=cache_dir, progress=bar, workers=min(2, os.cpu_count() or 1))
     tables = study.tables("production")
     prep_cpu = time.process_time() - cpu
