@@ -2,7 +2,7 @@
 
 The compressed build both the CI test (``tests/system/test_cpt_levels.py``)
 and the 6-DOF command (``python -m sim.system.cpt_trajectory --bench``) run;
-``docs/system-cpt.md`` gives the numbers.
+``docs/system.md (CPT: the levels together)`` gives the numbers.
 """
 
 import json

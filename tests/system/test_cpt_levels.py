@@ -1,6 +1,6 @@
 """The CPT levels together: the long-stroke scenario (thesis ch. 7.5.3,
 ``docs/cpt.md``) through both designs, time-compressed
-(``sim/system/cpt_bench.py``; ``docs/system-cpt.md``)."""
+(``sim/system/cpt_bench.py``; ``docs/system.md (CPT: the levels together)``)."""
 
 import numpy as np
 import pytest
