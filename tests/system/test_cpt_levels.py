@@ -2,8 +2,13 @@
 ``docs/cpt.md``) through both designs, time-compressed
 (``sim/system/cpt_bench.py``; ``docs/system.md (CPT: the levels together)``)."""
 
+import contextlib
+import gc
+import warnings
+
 import numpy as np
 import pytest
+from amaranth.hdl import UnusedElaboratable
 
 from host.cpt.scenario import Scenario, default_receiver, run as run_scenario
 from sim.system.cpt_bus import LiveBus, ScenarioPlant
@@ -57,17 +62,36 @@ def test_compressed_bus_drains_as_the_closed_form_in_real_time():
 def test_ground_design_refuses_bad_selector_times(times, error, message):
     from firmware.ground import GroundDesign
 
-    with pytest.raises(error) as e:
-        GroundDesign(clk_hz=CLK_HZ, selector_times=times)
-    assert str(e.value) == message
+    with unused():
+        with pytest.raises(error) as e:
+            GroundDesign(clk_hz=CLK_HZ, selector_times=times)
+        message_got = str(e.value)
+        del e
+    assert message_got == message
+
+
+@contextlib.contextmanager
+def unused():
+    """Designs built here and never elaborated are collected inside, with
+    Amaranth's "created but never used" warning silenced (it would surface
+    in whichever test runs next)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnusedElaboratable)
+        yield
+        gc.collect()
+
+
+def selector_of(**kwargs):
+    from firmware.ground import GroundDesign
+
+    with unused():
+        return GroundDesign(clk_hz=CLK_HZ, **kwargs)._selector
 
 
 def test_ground_design_selector_times_in_cycles():
-    from firmware.ground import GroundDesign
-
-    shipped = GroundDesign(clk_hz=CLK_HZ)._selector
+    shipped = selector_of()
     assert (shipped["dead_time"], shipped["mode_lead"]) == (round(30e-3 * CLK_HZ), round(5e-3 * CLK_HZ))
-    fast = GroundDesign(clk_hz=CLK_HZ, selector_times=SELECTOR_TIMES)._selector
+    fast = selector_of(selector_times=SELECTOR_TIMES)
     assert (fast["dead_time"], fast["mode_lead"]) == (round(300e-6 * CLK_HZ), round(50e-6 * CLK_HZ))
 
 
