@@ -35,7 +35,7 @@ from host.link.packet import encode_packets
 from host.link.receiver import Receiver
 from sim.driver import scenarios
 from sim.driver.transport import CocotbTransport
-from sim.firmware.common import BIT_RATE, CLK_HZ, PERIOD_PS, Link, Recorder, drive
+from sim.firmware.common import BIT_RATE, CLK_HZ, PERIOD_PS, Link, Pins, Recorder, drive, figures
 from sim.firmware.view import view
 from sim.ground.spi_master import SpiMaster
 from sim.harness import Bench, params
@@ -43,17 +43,6 @@ from sim.harness import Bench, params
 P = params()
 #: A packet (123 bits) in cycles, with a margin: 2379 + 221.
 PACKET_CYCLES = 2600
-
-
-class Pins:
-    """A ``dut``-like object for the SPI master: its pin names on the top's handles."""
-
-    def __init__(self, **handles):
-        self.__dict__.update(handles)
-
-
-def figures(dut, **values):
-    dut._log.info("FIGURES " + json.dumps(values, sort_keys=True))
 
 
 class Ground:

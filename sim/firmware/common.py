@@ -7,6 +7,8 @@ sampled by the edge that ends it); a recorded output's value in cycle ``c``
 is the one it takes after the edge that begins ``c``.
 """
 
+import json
+
 import numpy as np
 from cocotb.triggers import ReadOnly, Timer
 from cocotb.utils import get_sim_time
@@ -17,7 +19,8 @@ from host.link.receiver import Receiver
 from host.link.transmitter import triggered
 
 __all__ = ["CLK_HZ", "BIT_RATE", "PERIOD_PS", "cycles_per_bit", "drive", "Recorder",
-           "downlink_line", "Link", "packet_starts", "cycle_of_ns"]
+           "downlink_line", "Link", "packet_starts", "cycle_of_ns", "Pins", "Lanes", "figures",
+           "period_ps"]
 
 #: The thesis' oscillator and bit rate (spec/system.md).
 CLK_HZ = 24_756_000
@@ -134,3 +137,34 @@ def uplink_decode(line, clk_hz=CLK_HZ, bit_rate=BIT_RATE):
 
 def start_bits():
     return START_ARRAY.copy()
+
+
+class Pins:
+    """A ``dut``-like object: a device model's pin names mapped to the top's handles."""
+
+    def __init__(self, **handles):
+        self.__dict__.update(handles)
+
+
+class Lanes:
+    """Several 1-bit handles read as one value (``handles[i]`` is bit ``i``):
+    the two DACs' ``sdin`` lanes as the AD5754R models read them."""
+
+    def __init__(self, *handles):
+        self.handles = handles
+
+    @property
+    def value(self):
+        return sum(int(h.value) << i for i, h in enumerate(self.handles))
+
+
+def figures(dut, **values):
+    """Log a test's figures on one line ``FIGURES {json}`` (the docs quote them)."""
+    dut._log.info("FIGURES " + json.dumps(values, sort_keys=True))
+
+
+def period_ps(clk_hz, ppm=0.0):
+    """An even clock period in ps for a crystal of nominal ``clk_hz``, ``ppm`` fast
+    (even: the UART and channel models change lines on odd picoseconds)."""
+    p = 1e12 / (clk_hz * (1 + ppm * 1e-6))
+    return 2 * int(round(p / 2))

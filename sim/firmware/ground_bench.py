@@ -15,7 +15,6 @@ Register addresses and fields come from ``contract/regmap.py``, payload
 fields from ``contract/payload.py``. Figures are logged as ``FIGURES {json}``.
 """
 
-import json
 import logging
 
 import cocotb
@@ -29,7 +28,8 @@ from host.cpt.selector import PrimarySelector, thesis_layout
 from host.ground.protocol import ReplyParser, read_command, write_command
 from host.ground.spi_frame import mosi_word, parse_miso, substitute
 from host.link.receiver import Receiver
-from sim.firmware.common import BIT_RATE, CLK_HZ, PERIOD_PS, Link, Recorder, cycle_of_ns, drive, packet_starts
+from sim.firmware.common import (BIT_RATE, CLK_HZ, PERIOD_PS, Link, Pins, Recorder, cycle_of_ns, drive,
+                                figures, packet_starts)
 from sim.firmware.view import view
 from sim.ground.common import off_grid
 from sim.ground.spi_master import SpiMaster
@@ -43,17 +43,6 @@ MAP = rm.regmap()
 DEAD_TIME = round(30e-3 * CLK_HZ)
 MODE_LEAD = round(5e-3 * CLK_HZ)
 DEAD_ZONE = 1000
-
-
-class Pins:
-    """A ``dut``-like object for the SPI master: its pin names on the top's handles."""
-
-    def __init__(self, **handles):
-        self.__dict__.update(handles)
-
-
-def figures(dut, **values):
-    dut._log.info("FIGURES " + json.dumps(values, sort_keys=True))
 
 
 def word(register, **fields):

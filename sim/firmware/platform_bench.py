@@ -19,7 +19,6 @@ simulator log (``docs/firmware.md`` quotes them).
 Parameters (:func:`sim.harness.params`): none needed; ``seed``, ``counts``.
 """
 
-import json
 from fractions import Fraction
 
 import cocotb
@@ -34,7 +33,8 @@ from host.link.timer import packet_timer_strobes
 from host.link.transmitter import triggered
 from host.motion.commutator import CommutatorModel, MultiCommutatorModel
 from host.platform.watchdog import WatchdogModel, timeout_cycles
-from sim.firmware.common import BIT_RATE, CLK_HZ, PERIOD_PS, Link, Recorder, cycle_of_ns, drive, packet_starts
+from sim.firmware.common import (BIT_RATE, CLK_HZ, PERIOD_PS, Lanes, Link, Pins, Recorder, cycle_of_ns,
+                                drive, figures, packet_starts)
 from sim.firmware.view import view
 from sim.harness import Bench, params
 from sim.motion.encoder import lines
@@ -57,28 +57,6 @@ VOLTS_PER_CODE = 2.5 / 4096 * 30
 OVER_CODE = int(np.ceil(61.0 / VOLTS_PER_CODE))       # first code at or above 61 V
 NOMINAL_CODE = int(57.0 / VOLTS_PER_CODE)             # 57 V: below the 57.5 V release
 LATCH = int(triggered(CLK_HZ, BIT_RATE, lambda c: 0, [0], 400).latch_cycles[0])
-
-
-class Pins:
-    """A ``dut``-like object: the device models' pin names mapped to the top's handles."""
-
-    def __init__(self, **handles):
-        self.__dict__.update(handles)
-
-
-class Lanes:
-    """``sdin`` of the DAC models: ``dac__sdin0`` as bit 0, ``dac__sdin1`` as bit 1."""
-
-    def __init__(self, *handles):
-        self.handles = handles
-
-    @property
-    def value(self):
-        return sum(int(h.value) << i for i, h in enumerate(self.handles))
-
-
-def figures(dut, **values):
-    dut._log.info("FIGURES " + json.dumps(values, sort_keys=True))
 
 
 class Platform:

@@ -60,10 +60,10 @@ from host.link.timer import packet_timer_strobes
 from host.motion.commutator import CommutatorModel, MultiCommutatorModel
 from host.motion.dac import REG_DAC, AD5754RInterfaceModel
 from sim.driver.transport import CocotbTransport
-from sim.firmware.common import Recorder
-from sim.ground.spi_master import SpiMaster
+from sim.firmware.common import Pins, Recorder, period_ps
 from sim.harness import Bench, params
 from sim.motion.spi_devices import AD7476A
+from sim.system import pins
 from sim.system.channel import Channel
 
 P = params()
@@ -96,12 +96,6 @@ PLANT = Plant(amplifier_hz=1e12)
 #: The arm at rest in the middle of count 0 (the decoder's count at reset).
 THETA0 = 0.5 * PLANT.resolution
 NOMINAL_CODE = int(57.0 / (2.5 / 4096 * 30))
-
-
-def period_ps(ppm):
-    """An even clock period in ps for the nominal clock ``ppm`` fast."""
-    p = 1e12 / (CLK_HZ * (1 + ppm * 1e-6))
-    return 2 * int(round(p / 2))
 
 
 def clock_of(period, t0_ps):
@@ -155,11 +149,6 @@ class Motor2Dac:
                 word = word << 1 | int(sdin.value)
             value = word & 0xFFFF
             self.input[channel - 1] = value - (1 << 16) if value & 0x8000 else value
-
-
-class Pins:
-    def __init__(self, **handles):
-        self.__dict__.update(handles)
 
 
 #: The first frame, after the driver's configuration over the UART (about 200 us).
@@ -266,15 +255,10 @@ class Loop:
 
     def __init__(self, dut):
         self.dut = dut
-        self.pg, self.pp = period_ps(PPM[0]), period_ps(PPM[1])
+        self.pg, self.pp = period_ps(CLK_HZ, PPM[0]), period_ps(CLK_HZ, PPM[1])
         self.control_ps = round(1e12 / CONTROL_HZ)
-        dut.ground__radio__rx.value = 0
-        dut.platform__radio__rx.value = 0
-        for i in range(MOTORS):
-            for pin in ("a", "b", "index"):
-                getattr(dut, f"platform__encoder{i}__{pin}").value = 0
-        self.spi = SpiMaster(Pins(cs_n=dut.ground__spi__cs_n, sclk=dut.ground__spi__sclk,
-                                  mosi=dut.ground__spi__copi, miso=dut.ground__spi__cipo), self.pg)
+        pins.rest(dut)
+        self.spi = pins.controller(dut, self.pg)
         self.transport = CocotbTransport(dut.ground__uart__rx, dut.ground__uart__tx)
         self.dac = Motor2Dac(dut)
         self.adc = AD7476A(Pins(cs_n=dut.platform__adc__cs_n, sclk=dut.platform__adc__sclk,

@@ -74,8 +74,10 @@ from host.cpt.scenario import Scenario, default_receiver, run
 from host.cpt.selector import position_code
 from host.driver import Driver
 from sim.driver.transport import CocotbTransport
+from sim.firmware.common import Pins, figures
 from sim.harness import Bench, params
 from sim.motion.spi_devices import AD7476A
+from sim.system import pins
 from sim.system.cpt_adc import LeanAD7476A
 from host.platform.watchdog import timeout_cycles
 from sim.system.cpt_bus import LiveBus, ScenarioPlant
@@ -99,15 +101,6 @@ PERIOD_PS = 2 * int(round(1e12 / CLK_HZ / 2))
 ADC = BufferController()
 
 
-class Pins:
-    def __init__(self, **handles):
-        self.__dict__.update(handles)
-
-
-def figures(dut, **values):
-    dut._log.info("FIGURES " + json.dumps(values, sort_keys=True))
-
-
 class Levels:
     """The DUT, the host scenario, the live bus, the ADC and the records."""
 
@@ -128,14 +121,7 @@ class Levels:
         self.step_ps = round(s.dt / S * 1e12)
         self.samples = self.plant.n if UNTIL is None else min(self.plant.n, int(round(UNTIL / s.dt)))
         self.duration = self.samples * s.dt
-        dut.ground__radio__rx.value = 0
-        dut.platform__radio__rx.value = 0
-        for i in range(3):
-            for pin in ("a", "b", "index"):
-                getattr(dut, f"platform__encoder{i}__{pin}").value = 0
-        dut.ground__spi__cs_n.value = 1
-        dut.ground__spi__sclk.value = 0
-        dut.ground__spi__copi.value = 0
+        pins.rest(dut)
         self.transport = CocotbTransport(dut.ground__uart__rx, dut.ground__uart__tx, baud=BAUD)
         self.adc = (AD7476A if P.get("adc") == "full" else LeanAD7476A)(Pins(cs_n=dut.platform__adc__cs_n, sclk=dut.platform__adc__sclk,
                                 sdata=dut.platform__adc__sdata), self.code)

@@ -49,6 +49,7 @@ from host.cpt.scenario import motor_power
 from host.driver import spi as spiframe
 from host.motion.commutator import CommutatorModel
 from host.motion.dac import REG_DAC, AD5754RInterfaceModel
+from sim.firmware.common import Pins
 from sim.ground.spi_master import SpiMaster
 from sim.system.channel import Channel
 
@@ -75,11 +76,6 @@ def applied_load(s, v, i0, i1):
     a = s.motor_constant * (i0 + i1) / s.beam_mass
     imbalance = 1.5 * s.phase_resistance * (i0 * i0 + i1 * i1 - 0.5 * (i0 + i1) ** 2)
     return s.electronics + motor_power(s, float(v), float(a)) + imbalance
-
-
-class Pins:
-    def __init__(self, **handles):
-        self.__dict__.update(handles)
 
 
 class BeamLink:

@@ -69,11 +69,11 @@ from host.link.receiver import Receiver
 from host.motion.commutator import CommutatorModel, MultiCommutatorModel
 from host.platform.watchdog import timeout_cycles
 from sim.driver.transport import CocotbTransport
-from sim.firmware.common import Recorder, drive
-from sim.ground.spi_master import SpiMaster
+from sim.firmware.common import Lanes, Pins, Recorder, drive, figures, period_ps
 from sim.harness import Bench, params
 from sim.motion.encoder import lines
 from sim.motion.spi_devices import AD5754RPair, AD7476A
+from sim.system import pins
 from sim.system.channel import Channel
 
 P = params()
@@ -107,30 +107,6 @@ COMM_ROUND = MultiCommutatorModel(COUNTS).cycles_per_update
 NOMINAL_CODE = int(57.0 / (2.5 / 4096 * 30))
 
 
-def period_ps(ppm):
-    """An even clock period in ps for the nominal clock ``ppm`` fast."""
-    p = 1e12 / (CLK_HZ * (1 + ppm * 1e-6))
-    return 2 * int(round(p / 2))
-
-
-class Pins:
-    def __init__(self, **handles):
-        self.__dict__.update(handles)
-
-
-class Lanes:
-    def __init__(self, *handles):
-        self.handles = handles
-
-    @property
-    def value(self):
-        return sum(int(h.value) << i for i, h in enumerate(self.handles))
-
-
-def figures(dut, **values):
-    dut._log.info("FIGURES " + json.dumps(values, sort_keys=True))
-
-
 #: The payload the ground design sends before the controller's first frame
 #: (free-running: the SPI frame's payload register out of reset): all zero.
 IDLE = -1
@@ -155,7 +131,7 @@ class System:
 
     def __init__(self, dut):
         self.dut = dut
-        self.pg, self.pp = period_ps(PPM[0]), period_ps(PPM[1])
+        self.pg, self.pp = period_ps(CLK_HZ, PPM[0]), period_ps(CLK_HZ, PPM[1])
         control_ps = round(1e12 / CONTROL_HZ)
         self.control_ps = control_ps
         #: after the driver's configuration over the UART (about 200 us)
@@ -164,14 +140,8 @@ class System:
         self.n_ground = total_ps // self.pg + 10
         self.n_platform = total_ps // self.pp + 10
         self.timeout = timeout_cycles(CLK_HZ, BIT_RATE, WATCHDOG_PACKETS)
-        # inputs at rest
-        dut.ground__radio__rx.value = 0
-        dut.platform__radio__rx.value = 0
-        for i in range(MOTORS):
-            for pin in ("a", "b", "index"):
-                getattr(dut, f"platform__encoder{i}__{pin}").value = 0
-        self.spi = SpiMaster(Pins(cs_n=dut.ground__spi__cs_n, sclk=dut.ground__spi__sclk,
-                                  mosi=dut.ground__spi__copi, miso=dut.ground__spi__cipo), self.pg)
+        pins.rest(dut)
+        self.spi = pins.controller(dut, self.pg)
         self.transport = CocotbTransport(dut.ground__uart__rx, dut.ground__uart__tx)
         dac = Pins(sync_n=dut.platform__dac__sync_n, sclk=dut.platform__dac__sclk,
                    ldac_n=dut.platform__dac__ldac_n,
