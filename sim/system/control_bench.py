@@ -41,18 +41,15 @@ import math
 
 import cocotb
 import numpy as np
-from cocotb.task import bridge
 from cocotb.triggers import FallingEdge, First, Timer
 from cocotb.utils import get_sim_time
 
-from contract.payload import MOTORS
 from firmware.platform import MOTOR_COUNTS_PER_PERIOD, UPLINK_LEAD
 from host.control import linktiming as lt, spiloop, study
 from host.control.loop import LoopConfig
 from host.control.move import Move
 from host.control.pid import DiscretePID
 from host.control.plant import FRICTION_SMOOTHING, Plant, PlantState
-from host.driver import Driver
 from host.driver import spi as spiframe
 from host.link.packet import PACKET_BITS
 from host.link.receiver import Receiver
@@ -510,12 +507,7 @@ async def control_loop(dut):
     s = Loop(dut)
     await s.start()
 
-    def configure(transport):
-        d = Driver(transport)
-        d.configure(free_running=False, source="spi")
-        return d.config()
-
-    await bridge(configure)(s.transport)
+    await pins.configure(s.transport, free_running=False)
     assert get_sim_time("ps") < FIRST_FRAME_PS, "the driver's configuration ran into the first frame"
     await s.controller()
     await Timer(2 * PACKET_BITS * round(1e12 / BIT_RATE), unit="ps")

@@ -1,10 +1,13 @@
 """The system top's pins as the system benches drive them (``firmware/system.py``)."""
 
+from cocotb.task import bridge
+
 from contract.payload import MOTORS
+from host.driver import Driver
 from sim.firmware.common import Pins
 from sim.ground.spi_master import SpiMaster
 
-__all__ = ["rest", "controller"]
+__all__ = ["rest", "controller", "configure"]
 
 
 def rest(dut):
@@ -24,3 +27,16 @@ def controller(dut, ground_period_ps):
     """The real-time controller's SPI master on the ground design's port."""
     return SpiMaster(Pins(cs_n=dut.ground__spi__cs_n, sclk=dut.ground__spi__sclk,
                           mosi=dut.ground__spi__copi, miso=dut.ground__spi__cipo), ground_period_ps)
+
+
+async def configure(transport, free_running):
+    """The driver's configuration of the link over the simulated UART, as a PC
+    does it: downlink payload from the SPI frame, synchronised or free-running.
+    Returns the configuration read back (``Driver.config``)."""
+
+    def run(t):
+        d = Driver(t)
+        d.configure(free_running=free_running, source="spi")
+        return d.config()
+
+    return await bridge(run)(transport)

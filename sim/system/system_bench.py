@@ -55,7 +55,7 @@ import math
 
 import cocotb
 import numpy as np
-from cocotb.task import bridge, resume
+from cocotb.task import bridge
 from cocotb.triggers import Timer
 from cocotb.utils import get_sim_time
 
@@ -527,12 +527,7 @@ async def system(dut):
     s = System(dut)
     await s.start()
 
-    def configure(transport):
-        d = Driver(transport)
-        d.configure(free_running=(MODE == "free"), source="spi")
-        return d.config()
-
-    config = await bridge(configure)(s.transport)
+    config = await pins.configure(s.transport, free_running=(MODE == "free"))
     assert get_sim_time("ps") < s.first_frame_ps, "the driver's configuration ran into the first frame"
     await s.controller()
     await Timer(4 * PACKET_BITS * round(1e12 / BIT_RATE), unit="ps")

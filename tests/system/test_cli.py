@@ -7,18 +7,12 @@ import json
 import pytest
 
 from mlcms import cli
+from tests.test_commands import run
 
 BIT_RATE = 1_280_000
 #: The keys of build/bench/system.json (issue 12), and the run's own figures.
 KEYS = {"loop_delay_us", "jitter_us", "dac_delay_us", "watchdog_us_max", "packets", "packets_lost",
         "undetected", "garbage_enables"}
-
-
-def run(capsys, argv):
-    with pytest.raises(SystemExit) as e:
-        cli.main(argv)
-    out, err = capsys.readouterr()
-    return e.value.code, out, err
 
 
 @pytest.mark.parametrize("argv, message", [
