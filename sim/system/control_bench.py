@@ -57,9 +57,8 @@ from host.link.timer import packet_timer_strobes
 from host.motion.commutator import CommutatorModel, MultiCommutatorModel
 from host.motion.dac import REG_DAC, AD5754RInterfaceModel
 from sim.driver.transport import CocotbTransport
-from sim.firmware.common import Pins, Recorder, period_ps
-from sim.harness import Bench, params
-from sim.motion.spi_devices import AD7476A
+from sim.firmware.common import Recorder, period_ps
+from sim.harness import params
 from sim.system import pins
 from sim.system.channel import Channel
 
@@ -258,18 +257,13 @@ class Loop:
         self.spi = pins.controller(dut, self.pg)
         self.transport = CocotbTransport(dut.ground__uart__rx, dut.ground__uart__tx)
         self.dac = Motor2Dac(dut)
-        self.adc = AD7476A(Pins(cs_n=dut.platform__adc__cs_n, sclk=dut.platform__adc__sclk,
-                                sdata=dut.platform__adc__sdata), lambda: (NOMINAL_CODE, 0))
+        self.adc = pins.bus_adc(dut, lambda: (NOMINAL_CODE, 0))
         self.frames = []
         self.design = controller_design()
 
     async def start(self):
         dut = self.dut
-        self.gb = Bench(dut, clk="clk_ground", rst="rst_ground", period_ps=self.pg)
-        self.pb = Bench(dut, clk="clk_platform", rst="rst_platform", period_ps=self.pp)
-        await self.gb.start()
-        await Timer(2 * 6_789, unit="ps")           # the crystals' phase
-        await self.pb.start()
+        self.gb, self.pb = await pins.start_clocks(dut, self.pg, self.pp)
         self.arm = Arm(dut, self.pb, self.dac)
         cocotb.start_soon(self.arm.run())
         self.rec = {"platform_rx": Recorder(self.pb, dut.platform__radio__rx),

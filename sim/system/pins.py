@@ -1,13 +1,18 @@
 """The system top's pins as the system benches drive them (``firmware/system.py``)."""
 
 from cocotb.task import bridge
+from cocotb.triggers import Timer
 
 from contract.payload import MOTORS
 from host.driver import Driver
 from sim.firmware.common import Pins
 from sim.ground.spi_master import SpiMaster
+from sim.harness import Bench
 
-__all__ = ["rest", "controller", "configure"]
+__all__ = ["rest", "controller", "configure", "start_clocks", "PHASE_PS", "bus_adc"]
+
+#: The two crystals' phase: the platform's clock starts this long after the ground's.
+PHASE_PS = 2 * 6_789
 
 
 def rest(dut):
@@ -40,3 +45,22 @@ async def configure(transport, free_running):
         return d.config()
 
     return await bridge(run)(transport)
+
+
+async def start_clocks(dut, ground_period_ps, platform_period_ps):
+    """Both crystals started and both designs out of reset, the platform's
+    :data:`PHASE_PS` later; returns the two :class:`sim.harness.Bench` (ground, platform)."""
+    gb = Bench(dut, clk="clk_ground", rst="rst_ground", period_ps=ground_period_ps)
+    pb = Bench(dut, clk="clk_platform", rst="rst_platform", period_ps=platform_period_ps)
+    await gb.start()
+    await Timer(PHASE_PS, unit="ps")
+    await pb.start()
+    return gb, pb
+
+
+def bus_adc(dut, codes):
+    """The platform's bus ADC (an AD7476A model) answering ``codes()``."""
+    from sim.motion.spi_devices import AD7476A
+
+    return AD7476A(Pins(cs_n=dut.platform__adc__cs_n, sclk=dut.platform__adc__sclk,
+                        sdata=dut.platform__adc__sdata), codes)

@@ -70,9 +70,9 @@ from host.motion.commutator import CommutatorModel, MultiCommutatorModel
 from host.platform.watchdog import timeout_cycles
 from sim.driver.transport import CocotbTransport
 from sim.firmware.common import Lanes, Pins, Recorder, drive, figures, period_ps
-from sim.harness import Bench, params
+from sim.harness import params
 from sim.motion.encoder import lines
-from sim.motion.spi_devices import AD5754RPair, AD7476A
+from sim.motion.spi_devices import AD5754RPair
 from sim.system import pins
 from sim.system.channel import Channel
 
@@ -147,8 +147,7 @@ class System:
                    ldac_n=dut.platform__dac__ldac_n,
                    sdin=Lanes(dut.platform__dac__sdin0, dut.platform__dac__sdin1))
         self.dacs = AD5754RPair(dac).chips
-        self.adc = AD7476A(Pins(cs_n=dut.platform__adc__cs_n, sclk=dut.platform__adc__sclk,
-                                sdata=dut.platform__adc__sdata), lambda: (NOMINAL_CODE, 0))
+        self.adc = pins.bus_adc(dut, lambda: (NOMINAL_CODE, 0))
         # the motors: a slow move each (counts per platform cycle), true positions per cycle
         c = np.arange(self.n_platform)
         speeds = (0.004, -0.003, 0.002)
@@ -157,11 +156,7 @@ class System:
 
     async def start(self):
         dut = self.dut
-        self.gb = Bench(dut, clk="clk_ground", rst="rst_ground", period_ps=self.pg)
-        self.pb = Bench(dut, clk="clk_platform", rst="rst_platform", period_ps=self.pp)
-        await self.gb.start()
-        await Timer(2 * 6_789, unit="ps")           # the crystals' phase
-        await self.pb.start()
+        self.gb, self.pb = await pins.start_clocks(dut, self.pg, self.pp)
         rng = np.random.default_rng(SEED)
         for i in range(MOTORS):
             a, b = lines(self.x[i], rng, skew=SKEW, noise=0.0)
