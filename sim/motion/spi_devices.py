@@ -29,8 +29,7 @@ class AD5754R:
         self.updates = []         # (time ns, DAC registers) at each LDAC fall
         self.errors = []
         if start:
-            cocotb.start_soon(self._frames())
-            cocotb.start_soon(self._ldac())
+            _start_bus(dut, [self])
 
     def _frame(self, bits):
         if len(bits) != 24:
@@ -39,22 +38,6 @@ class AD5754R:
         word = int("".join(map(str, bits)), 2)
         self.frames.append(word)
         self._write(word)
-
-    async def _frames(self):
-        dut = self.dut
-        while True:
-            await FallingEdge(dut.sync_n)
-            bits, last_fall = [], None
-            while True:
-                trig = await First(FallingEdge(dut.sclk), RisingEdge(dut.sync_n))
-                if trig is not None and int(dut.sync_n.value) == 1:
-                    break
-                now = get_sim_time("ns")
-                if last_fall is not None and 1e9 / (now - last_fall) > self.SCLK_MAX_HZ * 1.0001:
-                    self.errors.append(f"SCLK faster than 30 MHz at {now} ns")
-                last_fall = now
-                bits.append((int(dut.sdin.value) >> self.lane) & 1)
-            self._frame(bits)
 
     def _write(self, word):
         rw, zero = word >> 23, (word >> 22) & 1
@@ -72,11 +55,6 @@ class AD5754R:
         elif reg == 2:
             self.power = value & 0x1F
 
-    async def _ldac(self):
-        while True:
-            await FallingEdge(self.dut.ldac_n)
-            self.dac = list(self.input)
-            self.updates.append((get_sim_time("ns"), list(self.dac)))
 
 
 class AD5754RPair:
@@ -90,34 +68,42 @@ class AD5754RPair:
     def __init__(self, dut, lanes=(0, 1)):
         self.dut = dut
         self.chips = [AD5754R(dut, lane, start=False) for lane in lanes]
-        cocotb.start_soon(self._frames())
-        cocotb.start_soon(self._ldac())
+        _start_bus(dut, self.chips)
 
-    async def _frames(self):
-        dut, chips = self.dut, self.chips
-        while True:
-            await FallingEdge(dut.sync_n)
-            words, last_fall = [], None
-            while True:
-                trig = await First(FallingEdge(dut.sclk), RisingEdge(dut.sync_n))
-                if trig is not None and int(dut.sync_n.value) == 1:
-                    break
-                now = get_sim_time("ns")
-                if last_fall is not None and 1e9 / (now - last_fall) > AD5754R.SCLK_MAX_HZ * 1.0001:
-                    for chip in chips:
-                        chip.errors.append(f"SCLK faster than 30 MHz at {now} ns")
-                last_fall = now
-                words.append(int(dut.sdin.value))
-            for chip in chips:
-                chip._frame([(w >> chip.lane) & 1 for w in words])
 
-    async def _ldac(self):
+def _start_bus(dut, chips):
+    """Decode the bus's frames and LDAC for ``chips`` (one coroutine each, for all of them)."""
+    cocotb.start_soon(_frames(dut, chips))
+    cocotb.start_soon(_ldac(dut, chips))
+
+
+async def _frames(dut, chips):
+    """24-bit words framed by SYNC low, bits taken on SCLK falling, each chip its lane."""
+    while True:
+        await FallingEdge(dut.sync_n)
+        words, last_fall = [], None
         while True:
-            await FallingEdge(self.dut.ldac_n)
+            trig = await First(FallingEdge(dut.sclk), RisingEdge(dut.sync_n))
+            if trig is not None and int(dut.sync_n.value) == 1:
+                break
             now = get_sim_time("ns")
-            for chip in self.chips:
-                chip.dac = list(chip.input)
-                chip.updates.append((now, list(chip.dac)))
+            if last_fall is not None and 1e9 / (now - last_fall) > AD5754R.SCLK_MAX_HZ * 1.0001:
+                for chip in chips:
+                    chip.errors.append(f"SCLK faster than 30 MHz at {now} ns")
+            last_fall = now
+            words.append(int(dut.sdin.value))
+        for chip in chips:
+            chip._frame([(w >> chip.lane) & 1 for w in words])
+
+
+async def _ldac(dut, chips):
+    """LDAC falling copies each chip's input registers to its DAC registers."""
+    while True:
+        await FallingEdge(dut.ldac_n)
+        now = get_sim_time("ns")
+        for chip in chips:
+            chip.dac = list(chip.input)
+            chip.updates.append((now, list(chip.dac)))
 
 
 class AD7476A:
