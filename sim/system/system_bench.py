@@ -85,6 +85,8 @@ CONTROL_HZ = float(P.get("control_hz", 8000.0))
 BER = float(P.get("ber", 0.0))
 BURST = P.get("burst")
 JITTER_PS = int(P.get("jitter_ps", 0))
+#: The radio's latency each way (transceivers and flight), ps.
+DELAY_PS = int(P.get("delay_ps", 1_001))
 PPM = P.get("ppm", [50.0, -50.0])
 FAULTS = P.get("faults", [])
 SEED = int(P.get("seed", 1))
@@ -168,7 +170,7 @@ class System:
         }
         for r in self.rec.values():
             cocotb.start_soon(r.run())
-        kw = dict(jitter_ps=JITTER_PS, ber=BER, burst=tuple(BURST) if BURST else None)
+        kw = dict(delay_ps=DELAY_PS, jitter_ps=JITTER_PS, ber=BER, burst=tuple(BURST) if BURST else None)
         self.down = Channel(dut.ground__radio__tx, dut.platform__radio__rx, BIT_RATE, seed=SEED, **kw).start()
         self.up = Channel(dut.platform__radio__tx, dut.ground__radio__rx, BIT_RATE, seed=SEED + 1,
                           **kw).start()

@@ -27,7 +27,9 @@ def test_synchronised_loop_delay_is_two_packets_and_its_jitter_a_few_cycles(tmp_
 
 
 #: The CI sample: a few hundred control periods (200 at 10 kHz, 20 ms) at
-#: BER 1e-3 both ways, crystals 200 ppm apart, and every fault of issue 12.
+#: BER 1e-3 both ways with error bursts (a bad state of BER 2e-2 for 100 us on
+#: average every 5 ms), 51 ns of radio latency with edges jittered by +-10 ns,
+#: crystals 200 ppm apart, and every fault of issue 12.
 FAULTS = [
     {"kind": "stuck", "direction": "down", "frame": 40, "frames": 12},     # link lost mid-move
     {"kind": "garbage", "direction": "down", "frame": 70, "frames": 3},
@@ -45,7 +47,7 @@ def test_a_noisy_link_with_faults_never_enables_a_motor_it_should_not(tmp_path):
     comes back by itself; the delays of the frames away from the faults stay
     those of the clean channel."""
     r = run(tmp_path, mode="sync", frames=200, control_hz=10_000.0, ber=1e-3, ppm=[100.0, -100.0],
-            faults=FAULTS)
+            burst=[5e-3, 100e-6, 2e-2], delay_ps=51_001, jitter_ps=10_000, faults=FAULTS)
     assert r["undetected"] == 0 and r["garbage_enables"] == 0
     assert sum(r["errors_injected"]) >= 10                  # the channel did corrupt the lines
     stats = r["platform_counters"]
