@@ -44,7 +44,8 @@ What each run measures (``docs/system.md``):
 
 Parameters (:func:`sim.harness.params`): ``bit_rate`` (the build's), ``mode``
 (``sync`` or ``free``), ``frames``, ``control_hz``, ``ber``, ``burst``,
-``jitter_ps``, ``ppm`` ([ground, platform]), ``settle_frames`` (4), ``progress`` (a file: a line ``k frames`` every 10 frames), ``faults`` (list of
+``jitter_ps``, ``ppm`` ([ground, platform]), ``uart_sends`` (0: packets the driver commands over the UART after the
+frames), ``settle_frames`` (4), ``progress`` (a file: a line ``k frames`` every 10 frames), ``faults`` (list of
 ``{"kind": "stuck"|"garbage", "direction": "down"|"up", "frame": k,
 "frames": n}`` or ``{"kind": "restart", "frame": k, "at_us": t}``: the ground design
 reset ``t`` after frame ``k`` starts, mid-packet for t of 20-90 us), ``seed``, ``result`` (a JSON file for the figures).
@@ -89,6 +90,11 @@ JITTER_PS = int(P.get("jitter_ps", 0))
 DELAY_PS = int(P.get("delay_ps", 1_001))
 PPM = P.get("ppm", [50.0, -50.0])
 FAULTS = P.get("faults", [])
+#: After the frames: this many downlink packets commanded by the driver over
+#: the UART (``Driver.send``, the register map as the payload's source), as a
+#: PC without a real-time controller would, one every :data:`UART_SEND_PS`.
+UART_SENDS = int(P.get("uart_sends", 0))
+UART_SEND_PS = 250_000_000
 SEED = int(P.get("seed", 1))
 #: Frames after the start (and after a fault) that the delay figures leave out.
 SETTLE = int(P.get("settle_frames", 4))
@@ -138,7 +144,7 @@ class System:
         self.control_ps = control_ps
         #: after the driver's configuration over the UART (about 200 us)
         self.first_frame_ps = 320_000_000
-        total_ps = self.first_frame_ps + (FRAMES + 6) * control_ps
+        total_ps = self.first_frame_ps + (FRAMES + 6) * control_ps + (UART_SENDS + 2) * UART_SEND_PS
         self.n_ground = total_ps // self.pg + 10
         self.n_platform = total_ps // self.pp + 10
         self.timeout = timeout_cycles(CLK_HZ, BIT_RATE, WATCHDOG_PACKETS)
@@ -281,7 +287,7 @@ def analyse(sysm):
     frames = sysm.frames
     sent = {pack(DOWNLINK, **{f"amplitude{i}": amplitudes(f["k"])[i] for i in range(MOTORS)},
                  **{f"enable{i}": _bits(pattern(f["k"]))[i] for i in range(MOTORS)}): f["k"]
-            for f in frames + [{"k": IDLE}]}
+            for f in frames + [{"k": IDLE}] + [{"k": FRAMES + j} for j in range(UART_SENDS)]}
     # --- downlink as the platform took it (host receiver model on its line)
     down = Receiver(CLK_HZ, BIT_RATE, 1).run(sysm.rec["platform_rx"].line(n_p))
     down_t = [sysm.pb.t0 + int(c) * pp for c in down.packet_cycles]
@@ -462,9 +468,22 @@ def analyse(sysm):
         if seen is not None and seen - t_edge < 4 * PACKET_BITS * bit_ps + sysm.control_ps:
             encoder.append((seen - t_edge) / 1e6)
     return dict(down=down, up=up, dac_delay=dac_delay, loop=loop, read_loop=read_loop, undetected=undetected,
+                applied=applied,
                 encoder=encoder,
                 garbage_enables=garbage_enables, watchdog_us=watchdog_us, updates=len(updates),
                 plat_stats=plat_stats)
+
+
+def uart_sends(transport):
+    """The driver commands :data:`UART_SENDS` packets over the UART: pseudo-frames
+    ``FRAMES + j``, their amplitudes and enables as a frame's would be."""
+    d = Driver(transport)
+    d.configure(source="registers", free_running=False)
+    for j in range(UART_SENDS):
+        k = FRAMES + j
+        t0 = transport.clock()
+        d.send(amplitudes=amplitudes(k), enables=_bits(pattern(k)))
+        transport.sleep(max(0.0, UART_SEND_PS * 1e-12 - (transport.clock() - t0)))
 
 
 def check_faults(sysm, r):
@@ -528,6 +547,9 @@ async def system(dut):
     assert get_sim_time("ps") < s.first_frame_ps, "the driver's configuration ran into the first frame"
     await s.controller()
     await Timer(4 * PACKET_BITS * round(1e12 / BIT_RATE), unit="ps")
+    if UART_SENDS:
+        await bridge(uart_sends)(s.transport)
+        await Timer(4 * PACKET_BITS * round(1e12 / BIT_RATE), unit="ps")
 
     def counters(transport):
         return Driver(transport).link_counters()
@@ -548,6 +570,11 @@ async def system(dut):
         f"ground link counters {got}, host model {lo} .. {hi} during the read"
     up = r["up"]
     recovered = check_faults(s, r)
+    # every packet the driver sent over the UART reached the DACs with its currents
+    by_uart = sorted({m for _, m in r["applied"] if isinstance(m, int) and m >= FRAMES})
+    if UART_SENDS and not (BER > 0 or BURST):
+        assert by_uart == list(range(FRAMES, FRAMES + UART_SENDS)), \
+            f"UART sends whose currents reached the DACs: {by_uart} of {UART_SENDS}"
     if not (BER > 0 or BURST or FAULTS):
         # a clean channel: every frame after the start-up reaches the DAC and is answered
         lost = sorted(k for k in steady if k not in r["dac_delay"] or k not in r["loop"])
@@ -565,7 +592,8 @@ async def system(dut):
         "packets": FRAMES, "down_taken": len(r["down"].payloads), "up_taken": len(up.payloads),
         "answered": len(r["loop"]), "answers_read": len(r["read_loop"]), "undetected": r["undetected"], "garbage_enables": r["garbage_enables"],
         "watchdog_us_max": max(r["watchdog_us"], default=None), "dac_updates": r["updates"],
-        "errors_injected": [s.down.errors, s.up.errors], "faults": FAULTS, "recovered": recovered, "config": str(config),
+        "errors_injected": [s.down.errors, s.up.errors], "uart_sends": UART_SENDS,
+        "uart_sends_applied": len(by_uart), "faults": FAULTS, "recovered": recovered, "config": str(config),
         "platform_counters": r["plat_stats"], "ground_counters": got,
     }
     figures(dut, **result)

@@ -12,8 +12,10 @@ def test_synchronised_loop_delay_is_two_packets_and_its_jitter_a_few_cycles(tmp_
     """Synchronised (one packet per SPI frame), +-50 ppm crystals, a clean
     channel: every frame's currents reach the DAC as the host commutator model
     gives them, every uplink carries the encoder counts of its latch, and the
-    loop delay is within 2 % of 2 x 107 bit times with a jitter of a few cycles."""
-    r = run(tmp_path, mode="sync", frames=30, ppm=[50.0, -50.0])
+    loop delay is within 2 % of 2 x 107 bit times with a jitter of a few cycles.
+    Then the driver commands packets over the UART (``Driver.send``, as a PC
+    without a real-time controller would): each one's currents reach the DACs."""
+    r = run(tmp_path, mode="sync", frames=30, ppm=[50.0, -50.0], uart_sends=4)
     loop = r["loop_delay_us"]
     # every frame after the start-up answered (docs/system.md: the first
     # uplink after the motors were off may wait for the line)
@@ -24,6 +26,7 @@ def test_synchronised_loop_delay_is_two_packets_and_its_jitter_a_few_cycles(tmp_
     assert loop["max"] - loop["min"] <= 4 * CYCLE_US, loop
     assert r["dac_delay_us"]["n"] == loop["n"]
     assert r["undetected"] == 0 and r["garbage_enables"] == 0
+    assert r["uart_sends_applied"] == r["uart_sends"] == 4
 
 
 #: The CI sample: a few hundred control periods (200 at 10 kHz, 20 ms) at
