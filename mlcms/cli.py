@@ -7,6 +7,7 @@ when their command runs, so ``mlcms --help`` stays fast.
 
 import argparse
 import importlib
+import os
 import sys
 
 
@@ -118,6 +119,11 @@ def main(argv=None):
         return int(module.run(args) or 0)
     except UsageError as e:
         fail(p.prog, e)
+    except BrokenPipeError:
+        # stdout closed by the reader (`mlcms monitor --json | head`): stop
+        # quietly, as a Unix filter does, not with a traceback
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

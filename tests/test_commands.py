@@ -70,3 +70,16 @@ def test_program_dry_run_names_the_loader_and_the_board(capsys, tmp_path):
     assert cli.main(["program", "--board", "ulx3s", "--design", "platform", "--bitstream", str(bit),
                      "--flash", "--dry-run"]) == 0
     assert capsys.readouterr().out.split()[1:] == ["-b", "ulx3s", "-f", str(bit)]
+
+
+def test_a_closed_stdout_stops_a_command_quietly():
+    """`mlcms monitor --json | head`: the reader closes the pipe; the command
+    stops with exit 141 (as a filter killed by SIGPIPE) and no traceback."""
+    import subprocess
+    import sys
+
+    code = ("import sys, mlcms.cli as cli, mlcms.commands.control as m\n"
+            "def run(args):\n    raise BrokenPipeError\n"
+            "m.check = lambda args: None\nm.run = run\nsys.exit(cli.main(['control']))\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert (p.returncode, p.stderr) == (141, "")
