@@ -321,6 +321,39 @@ def _save_runtime(build_dir, cache):
     (cache / ".complete").write_text("ok\n")
 
 
+#: Verilator options of every bench build. cocotb's runner passes
+#: ``--public-flat-rw``, which makes every signal of the design visible to
+#: VPI and so keeps Verilator from optimising any of them away; the benches
+#: touch only the top-level ports, so only those are made public
+#: (:func:`_public_ports`). On the system top that is a third of the C++
+#: and of the compile, and a quarter less run time (docs/testing.md).
+_VERILATOR_ARGS = ["-Wno-fatal", "-Wno-lint", "-Wno-style", "-O3",
+                   "--x-assign", "fast", "--x-initial", "fast", "--no-public-flat-rw"]
+
+
+def _top_ports(sources, toplevel):
+    """The port names of module ``toplevel`` in the Verilog ``sources``."""
+    header = re.compile(r"^\s*module\s+" + re.escape(toplevel) + r"\s*\((.*?)\)\s*;",
+                        re.MULTILINE | re.DOTALL)
+    for text in sources.values():
+        found = header.search(text)
+        if found:
+            return [p.strip() for p in found.group(1).split(",") if p.strip()]
+    raise ValueError(f"no module {toplevel!r} with a port list in the sources")
+
+
+def _public_ports(path, sources, toplevel):
+    """Write a Verilator control file making ``toplevel``'s ports, and only
+    they, readable and writable over VPI (what cocotb needs)."""
+    lines = ["`verilator_config"]
+    for port in _top_ports(sources, toplevel):
+        if port.startswith("\\"):
+            port = port[1:]
+        lines.append(f'public_flat_rw -module "{toplevel}" -var "{port}"')
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
 def compile_design(name, sources, toplevel, sim=None, waves=None):
     """Compile Verilog ``sources`` (``{filename: text}``) once per content.
 
@@ -332,7 +365,8 @@ def compile_design(name, sources, toplevel, sim=None, waves=None):
     sim = sim or simulator()
     waves = waves_requested() if waves is None else bool(waves)
     tag = _digest({**{k: _COUNTER.sub("$", v) for k, v in sources.items()},
-                   "__top__": toplevel, "__waves__": str(waves)})
+                   "__top__": toplevel, "__waves__": str(waves),
+                   "__args__": " ".join(_VERILATOR_ARGS) if sim == "verilator" else ""})
     build_dir = BUILD / "sim" / sim / f"{name}-{tag}"
     build_dir.mkdir(parents=True, exist_ok=True)
     done = build_dir / ".built"
@@ -348,8 +382,8 @@ def compile_design(name, sources, toplevel, sim=None, waves=None):
             if sim == "verilator":
                 # Amaranth's Verilog is lint-clean under -Wall (the core tests
                 # check it); the bench build need not repeat the lint.
-                args = ["-Wno-fatal", "-Wno-lint", "-Wno-style", "-O3",
-                        "--x-assign", "fast", "--x-initial", "fast"]
+                args = _VERILATOR_ARGS + [str(_public_ports(build_dir / "public.vlt",
+                                                            sources, toplevel))]
                 cache = _runtime_cache(waves)
                 _restore_runtime(build_dir, cache)
             get_runner(sim).build(sources=paths, hdl_toplevel=toplevel, build_dir=build_dir,
