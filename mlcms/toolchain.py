@@ -36,6 +36,7 @@ __all__ = [
     "BUILD", "SIMULATORS", "SimulatorMissing", "ToolMissing",
     "emit", "lint", "ice40_stat", "ice40_fmax", "TimingHarness",
     "default_simulator", "simulator", "waves_requested", "compile_design", "simulate", "run_bench",
+    "top_ports", "write_public_ports",
 ]
 
 SIMULATORS = ("verilator", "icarus")
@@ -325,13 +326,13 @@ def _save_runtime(build_dir, cache):
 #: ``--public-flat-rw``, which makes every signal of the design visible to
 #: VPI and so keeps Verilator from optimising any of them away; the benches
 #: touch only the top-level ports, so only those are made public
-#: (:func:`_public_ports`). On the system top that is a third of the C++
+#: (:func:`write_public_ports`). On the system top that is a third of the C++
 #: and of the compile, and a quarter less run time (docs/testing.md).
 _VERILATOR_ARGS = ["-Wno-fatal", "-Wno-lint", "-Wno-style", "-O3",
                    "--x-assign", "fast", "--x-initial", "fast", "--no-public-flat-rw"]
 
 
-def _top_ports(sources, toplevel):
+def top_ports(sources, toplevel):
     """The port names of module ``toplevel`` in the Verilog ``sources``."""
     header = re.compile(r"^\s*module\s+" + re.escape(toplevel) + r"\s*\((.*?)\)\s*;",
                         re.MULTILINE | re.DOTALL)
@@ -342,11 +343,11 @@ def _top_ports(sources, toplevel):
     raise ValueError(f"no module {toplevel!r} with a port list in the sources")
 
 
-def _public_ports(path, sources, toplevel):
+def write_public_ports(path, sources, toplevel):
     """Write a Verilator control file making ``toplevel``'s ports, and only
     they, readable and writable over VPI (what cocotb needs)."""
     lines = ["`verilator_config"]
-    for port in _top_ports(sources, toplevel):
+    for port in top_ports(sources, toplevel):
         if port.startswith("\\"):
             port = port[1:]
         lines.append(f'public_flat_rw -module "{toplevel}" -var "{port}"')
@@ -382,7 +383,7 @@ def compile_design(name, sources, toplevel, sim=None, waves=None):
             if sim == "verilator":
                 # Amaranth's Verilog is lint-clean under -Wall (the core tests
                 # check it); the bench build need not repeat the lint.
-                args = _VERILATOR_ARGS + [str(_public_ports(build_dir / "public.vlt",
+                args = _VERILATOR_ARGS + [str(write_public_ports(build_dir / "public.vlt",
                                                             sources, toplevel))]
                 cache = _runtime_cache(waves)
                 _restore_runtime(build_dir, cache)
