@@ -30,3 +30,26 @@ def test_only_the_top_modules_ports_are_made_public(tmp_path):
 def test_a_top_that_is_not_in_the_sources_is_a_clear_error():
     with pytest.raises(ValueError, match="no module 'missing' with a port list in the sources"):
         top_ports({"a.v": VERILOG}, "missing")
+
+
+def test_a_bench_run_with_waves_dumps_the_inner_signals_too_and_prints_the_path(sim_name, capfd):
+    # Only the ports are public to VPI (write_public_ports); the dump must
+    # still hold the design's inner signals, what a failing bench is read by.
+    import re
+    from pathlib import Path
+
+    from hdl.motion.dac import AD5754RInterface
+    from mlcms.toolchain import emit, run_bench
+
+    run_bench("dac", lambda: AD5754RInterface(sclk_half_period=1), "sim.motion.dac_bench",
+              params={"half": 1}, key=("waves", 1), waves=True)
+    printed = re.findall(r"^waveform: (.+)$", capfd.readouterr().err, re.MULTILINE)
+    assert len(printed) == 1 and Path(printed[0]).is_file(), printed
+    dump = Path(printed[0])
+    ports = set(top_ports({"dac.v": emit(AD5754RInterface(sclk_half_period=1), "dac")}, "dac"))
+    if dump.suffix == ".vcd":
+        names = set(re.findall(r"\$var \S+ \d+ \S+ (\S+)", dump.read_text()))
+        assert ports <= names, ports - names
+        assert len(names - ports) >= 5, names
+    else:
+        assert dump.suffix == ".fst" and dump.stat().st_size > 0

@@ -32,8 +32,8 @@ def add_arguments(p):
     p.add_argument("--hdl", action="store_true",
                    help="run on the simulated gateware (Verilator, or SIM=icarus) instead of the model")
     p.add_argument("--waves", metavar="FILE", default=None,
-                   help="with --hdl: write an FST waveform of the first chunk of packets to FILE "
-                        "(open it with GTKWave or Surfer)")
+                   help="with --hdl: write a waveform of the first chunk of packets to FILE "
+                        "(VCD from Verilator, FST from Icarus; open it with GTKWave or Surfer)")
 
 
 def check(args):
