@@ -15,3 +15,22 @@ def sim_name():
         return simulator()
     except SimulatorMissing as e:
         pytest.skip(str(e))
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "long(seconds): the test takes about that many seconds from an empty "
+        "build/ (its compiles included); the longest run first, so that the two xdist "
+        "workers finish together instead of one waiting on the other's tail")
+
+
+def pytest_collection_modifyitems(config, items):
+    # Longest first (a stable sort: the rest keep their order). Every xdist
+    # worker sorts the same way, and --dist loadgroup hands out one test at a
+    # time in this order. The seconds are a schedule, not a check: a stale
+    # figure costs balance, never a result.
+    def seconds(item):
+        mark = item.get_closest_marker("long")
+        return mark.args[0] if mark else 0
+
+    items.sort(key=lambda item: -seconds(item))

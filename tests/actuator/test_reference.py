@@ -69,6 +69,7 @@ def test_gauss_legendre_weights_are_the_cross_section_average():
         assert np.abs(z).max() < co.bundle_height / 2
 
 
+@pytest.mark.long(7)
 def test_production_winding_rule_is_within_3e_4_of_the_continuous_winding():
     """The exact field on the production filaments against getFT on another
     Gauss-Legendre bundle; the 5 x 3 midpoint bundle the model used before is
@@ -93,6 +94,7 @@ def test_reference_model_agrees_with_magpylib_getFT(small):
         assert np.abs(t - T).max() < 2e-4 * np.abs(F).max() * 0.05
 
 
+@pytest.mark.long(9)
 def test_direct_model_on_the_production_grid_is_within_0p2_percent_of_the_reference(small):
     """The production rule on the production grid spacing (trilinear, 1 mm x
     0.49 mm): what remains is the grid's interpolation, about 0.1 %."""

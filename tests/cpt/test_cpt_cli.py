@@ -11,6 +11,7 @@ PLOTS = {"long_stroke.png", "transient_250w.png", "quasi_static.png", "efficienc
          "min_capacitor.png"}
 
 
+@pytest.mark.long(13)
 def test_mlcms_cpt_quick_writes_the_plots_and_prints_the_summary_and_a_failed_run_keeps_them(
         tmp_path, capsys, monkeypatch):
     assert main(["cpt", "--quick", "--out", str(tmp_path)]) == 0

@@ -30,6 +30,7 @@ def _run(name, make, core, test, **params):
     "over_voltage_and_garbage_words_fail_safe_and_are_counted",
     "chatter_is_limited_by_the_minimum_times",
 ])
+@pytest.mark.long(7)
 def test_buffer_controller_matches_model_cycle_for_cycle(sim_name, test):
     _run("cpt_buffer", BufferController, BUFFER, test, cycles=15000)
 

@@ -5,9 +5,12 @@ top, the compile shared with the ground, platform and system benches
 
 import json
 
+import pytest
+
 from tests.firmware.helpers import run_system
 
 
+@pytest.mark.long(31)
 def test_the_driver_and_the_monitor_on_the_simulated_ground_design(sim_name, tmp_path):
     result = tmp_path / "monitor.jsonl"
     passed = run_system("sim.driver.driver_bench",

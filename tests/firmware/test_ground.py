@@ -2,9 +2,12 @@
 on the ground design (with the CPT primary selector) inside the system top: the one
 compile the platform, driver and system benches share (``tests/firmware/helpers.py``)."""
 
+import pytest
+
 from .helpers import run
 
 
+@pytest.mark.long(8)
 def test_uart_commands_against_the_register_map():
     assert run("ground", "uart_commands_against_the_register_map")
 

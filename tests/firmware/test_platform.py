@@ -2,6 +2,8 @@
 on the platform design inside the system top: the one compile the ground, driver and
 system benches share (``tests/firmware/helpers.py``)."""
 
+import pytest
+
 from .helpers import run
 
 
@@ -9,6 +11,7 @@ def test_setpoints_and_uplink_match_the_host_models():
     assert run("platform", "setpoints_and_uplink_match_the_host_models")
 
 
+@pytest.mark.long(7)
 def test_the_watchdog_on_the_top_level():
     assert run("platform", "the_watchdog_on_the_top_level")
 

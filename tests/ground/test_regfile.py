@@ -165,5 +165,6 @@ def test_downlink_payload_packs_the_registers_as_contract_payload_does():
     sim.run()
 
 
+@pytest.mark.long(8)
 def test_register_file_on_the_verilog_matches_the_model(sim_name):
     run_regfile()

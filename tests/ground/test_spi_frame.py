@@ -127,6 +127,7 @@ def test_data_connects_to_the_transmitter_and_uplink_to_the_receiver():
     assert "module top" in emit(spi_frame_top(), "top")
 
 
+@pytest.mark.long(6)
 def test_spi_frame_bench_on_the_verilog(sim_name):
     run_bench("ground_spi_frame", spi_frame_top, "sim.ground.spi_frame_bench",
               key=(CLK_HZ, BIT_RATE),

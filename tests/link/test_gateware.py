@@ -39,6 +39,7 @@ RX_CASES = [
 
 
 @pytest.mark.parametrize("case", RX_CASES)
+@pytest.mark.long(10)
 def test_receiver_matches_model_exact_tick(sim_name, case):
     run_rx(case, clk_hz=EXACT_CLK_HZ, bit_rate=1_280_000)
 
@@ -57,11 +58,13 @@ def test_receiver_zero_bit_errors_with_offset_and_jitter(sim_name, offset, jitte
 
 # The shipped receiver (thesis clock, fractional 16x tick, START tolerance 1):
 # these run on the loopback's build at 1.28 Mbit/s (tests/link/helpers.py).
+@pytest.mark.long(11)
 def test_receiver_fractional_tick_thesis_clock(sim_name):
     run_rx("test_clean_packets_are_received_bit_for_bit", clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000,
            start_tolerance=1)
 
 
+@pytest.mark.long(12)
 def test_receiver_with_start_tolerance_matches_model(sim_name):
     run_rx("test_single_bit_error_at_every_position", clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000,
            start_tolerance=1)
@@ -109,6 +112,7 @@ def test_receiver_parameters_are_checked(kwargs, exc, message):
     lambda: Transmitter(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000, mode="triggered"),
     lambda: Receiver(clk_hz=THESIS_CLK_HZ, bit_rate=1_280_000),
 ], ids=["tx_free", "tx_triggered", "rx"])
+@pytest.mark.long(6)
 def test_link_cores_meet_the_thesis_clock_on_an_ice40_up5k(make):
     """Placed and routed by nextpnr-ice40 (fixed seed), each core alone."""
     assert ice40_fmax(make(), THESIS_CLK_HZ) >= THESIS_CLK_HZ

@@ -25,6 +25,7 @@ def receiver_run(core):
     return prove(proof, ports, probes=proof.probes, max_steps=5)
 
 
+@pytest.mark.long(6)
 def test_receiver_never_presents_a_packet_whose_code_groups_or_crc_failed():
     result = receiver_run(Receiver(**SHIPPED_RECEIVER))
     assert result.proven, result.log[-3000:]
@@ -33,6 +34,7 @@ def test_receiver_never_presents_a_packet_whose_code_groups_or_crc_failed():
 
 @pytest.mark.parametrize("name,flag", [("accepts_bad_codes", "ref_codes_ok"),
                                        ("accepts_bad_crc", "ref_crc_ok")])
+@pytest.mark.long(7)
 def test_receiver_mutant_is_rejected(name, flag):
     cls, _ = RECEIVER_MUTANTS[name]
     result = receiver_run(cls(**SHIPPED_RECEIVER))

@@ -69,6 +69,7 @@ def bench(tmp_path, cpps, **params):
     return json.loads(out.read_text())
 
 
+@pytest.mark.long(6)
 def test_three_motors_match_model_and_float_math_and_update_at_50_khz(sim_name, tmp_path):
     """Every cycle of every channel equal to the model; every update within 2 LSB of float."""
     result = bench(tmp_path, PLATFORM, seed=3, frames=80)

@@ -61,6 +61,7 @@ def test_a_failed_run_is_one_line_exit_1_and_writes_nothing(capsys, tmp_path, mo
     assert (out_dir / "system.json").read_text() == "earlier"
 
 
+@pytest.mark.long(8)
 def test_json_run_prints_only_json_with_the_bench_keys(capsys, tmp_path):
     """12 frames at 1.28 Mbit/s, synchronised (the build of tests/system/test_system.py)."""
     out_dir = tmp_path / "o"

@@ -5,6 +5,8 @@
 
 import json
 
+import pytest
+
 from mlcms.toolchain import run_bench
 
 BIT_RATE = 1_280_000
@@ -23,6 +25,7 @@ def run(tmp_path, **params):
     return json.loads(result.read_text())
 
 
+@pytest.mark.long(12)
 def test_host_model_and_gateware_agree_on_delays_and_error_trace(tmp_path):
     """Sync mode, one SPI frame per 8 kHz sample, +-10 ppm crystals, a clean
     channel. Per sample after the first dwell: the delay from the sample to the

@@ -154,6 +154,7 @@ def test_applied_load_by_hand():
 
 # ---------------------------------------------------------------- the levels together
 
+@pytest.mark.long(41)
 def test_long_stroke_hands_over_as_the_host_scenario_through_both_designs(tmp_path):
     """The scenario's platform x written over the UART, the selector gateware's
     pins driving the host bus model, the buffer gateware reading it through

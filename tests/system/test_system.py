@@ -1,6 +1,8 @@
 """The whole system in one simulation: both designs, two crystals, the radio
 between them (``sim/system/system_bench.py``; ``docs/system.md``)."""
 
+import pytest
+
 from .helpers import run
 
 BIT_RATE = 1_280_000
@@ -8,6 +10,7 @@ BIT_US = 1e6 / BIT_RATE
 CYCLE_US = 1e6 / 24_756_000
 
 
+@pytest.mark.long(8)
 def test_synchronised_loop_delay_is_two_packets_and_its_jitter_a_few_cycles(tmp_path):
     """Synchronised (one packet per SPI frame), +-50 ppm crystals, a clean
     channel: every frame's currents reach the DAC as the host commutator model
@@ -42,6 +45,7 @@ FAULTS = [
 ]
 
 
+@pytest.mark.long(24)
 def test_a_noisy_link_with_faults_never_enables_a_motor_it_should_not(tmp_path):
     """Every DAC word is one the host models give for a packet the platform
     took (none from garbage), every packet taken is one the controller sent,
@@ -72,6 +76,7 @@ def test_a_noisy_link_with_faults_never_enables_a_motor_it_should_not(tmp_path):
     assert len(near) >= 0.95 * loop["n"], (median, delays[:3], delays[-3:])
 
 
+@pytest.mark.long(7)
 def test_free_running_every_packet_carries_the_newest_frame_and_the_uplink_keeps_up(tmp_path):
     """Free-running (the thesis' mode): the ground sends back to back with the
     newest SPI frame (found by this bench: it sent the enables only once per
