@@ -6,11 +6,11 @@ from .. import bench
 def add_arguments(p):
     p.add_argument("area", choices=(*bench.AREAS, "all"), help="what to measure")
     p.add_argument("--quick", action="store_true",
-                   help="smaller runs, same keys. Measured on this shared 2-core machine while busy: "
-                        "cpt 11 s, control 14 s (load 4), actuator 26 s with its cache, link 84 s (load 7.5), "
-                        "motion 170 s with its Verilog compiled, "
-                        "system 44-58 s with its 4 designs built (load 2; 143 s at load 4; 6 min 42 s with none: 4 "
-                        "Verilator compiles, load 5; the full run 4 min 50 s to 7 min 12 s, built) (docs/<area>.md)")
+                   help="smaller runs, same keys. Measured on this shared 2-core machine: "
+                        "cpt 11 s, control 14 s (load 4), actuator 26 s with its cache (busy), link 19 s "
+                        "(load 1), motion 32 s with its Verilog compiled (load 1), "
+                        "system 33 s with its 4 designs built, 89 s with none (4 Verilator compiles; the "
+                        "full run 2 min 27 s, built; load 1-2) (docs/<area>.md)")
 
 
 def run(args):

@@ -134,7 +134,7 @@ def run_hdl(args, quiet=None):
     top = LinkLoopback(tx_clk_hz=args.clk_hz, rx_clk_hz=args.clk_hz, bit_rate=args.bit_rate,
                        start_tolerance=args.start_tolerance)
     sim = toolchain.simulator()
-    say(f"building the loopback design ({sim}; a first build compiles it: 1.5 min on this 2-core machine, busy) ...")
+    say(f"building the loopback design ({sim}; a first build compiles it: about 10 s on this 2-core machine, load 1) ...")
     waves = args.waves is not None
     d = toolchain.compile_design("link_loopback", {"link_loopback.v": toolchain.emit(top, "link_loopback")},
                                  "link_loopback", waves=waves)

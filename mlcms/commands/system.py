@@ -25,11 +25,10 @@ from ..cli import UsageError, check_folder
 def add_arguments(p):
     p.add_argument("--packets", type=int, default=100,
                    help="control periods (SPI frames) to send (default 100). Measured on this 2-core "
-                        "machine: about 0.3 s per frame when quiet, 0.5-0.8 s when busy (load 4-5), plus "
-                        "5-13 s per run (emit, start-up, the UART configuration, the checks); 30 frames "
-                        "took 21.6 s (load 2.9). The first run of a bit rate compiles its design first "
-                        "(44 s at load 1.5, 4 min at load 6 with another compiling), then it is cached "
-                        "in build/sim/ (docs/system.md)")
+                        "machine (load 1.2-1.8): about 0.14 s per frame, plus about 5 s per run (emit, "
+                        "start-up, the UART configuration, the checks); 30 frames took 9.8 s, 100 frames "
+                        "19.3 s. The first run of a bit rate compiles its design first (22 s more at load "
+                        "1.3), then it is cached in build/sim/ (docs/system.md)")
     p.add_argument("--rate", type=int, default=1_280_000,
                    help="bit/s: 768000, 1024000, 1280000 (default) or 1536000 (the thesis' rates); the controller "
                         "runs at 8 kHz (6 kHz at 768000, whose packet is longer than 125 us) with SCLK 6 MHz "
