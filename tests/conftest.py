@@ -31,6 +31,11 @@ def pytest_collection_modifyitems(config, items):
     # figure costs balance, never a result.
     def seconds(item):
         mark = item.get_closest_marker("long")
-        return mark.args[0] if mark else 0
+        if mark is None:
+            return 0
+        if len(mark.args) != 1 or not isinstance(mark.args[0], (int, float)) or mark.args[0] <= 0:
+            raise pytest.UsageError(f"{item.nodeid}: pytest.mark.long takes one positive number "
+                                    f"of seconds, not {mark.args!r}")
+        return mark.args[0]
 
     items.sort(key=lambda item: -seconds(item))
