@@ -285,9 +285,9 @@ def _digest(parts):
 
 
 # The Verilator runtime (verilated.cpp, verilated_vpi.cpp, ...) is the same
-# C++ for every design: about 5 s of compiling per design on this machine,
-# more than a small core's own model. It is compiled once per Verilator,
-# cocotb and trace setting and copied into each new build folder after
+# C++ for every design: about 5 s of compiling per design on this machine
+# (9 s of CPU, docs/testing.md), more than a small core's own model. It is
+# compiled once per Verilator, cocotb and trace setting and copied into each new build folder after
 # Verilator has written the makefile (the objects depend on it) and before
 # make runs, which then finds them up to date. cocotb's main (verilator.cpp)
 # is not shared: it includes the design's own Vtop.h, and an object built
@@ -343,6 +343,8 @@ def _save_runtime(build_dir, cache):
 #: touch only the top-level ports, so only those are made public
 #: (:func:`write_public_ports`). On the system top that is a third of the C++
 #: and of the compile, and a quarter less run time (docs/testing.md).
+#: Amaranth's Verilog is lint-clean under -Wall (the core tests check it),
+#: so the bench build need not repeat the lint.
 _VERILATOR_ARGS = ["-Wno-fatal", "-Wno-lint", "-Wno-style", "-O3",
                    "--x-assign", "fast", "--x-initial", "fast"]
 
@@ -376,6 +378,7 @@ def _verilator_build(build_dir, paths, toplevel, sources, waves):
     makefile Verilator writes, so they must be newer than it."""
     import cocotb_tools.config as cocotb_config
 
+    setup_verilator()   # a caller may name sim="verilator" without simulator()
     libs = cocotb_config.libs_dir
     public = write_public_ports(build_dir / "public.vlt", sources, toplevel)
     verilate = (["verilator", "-cc", "--exe", "-Mdir", str(build_dir), "--top-module", toplevel,

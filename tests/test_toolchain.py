@@ -53,3 +53,26 @@ def test_a_bench_run_with_waves_dumps_the_inner_signals_too_and_prints_the_path(
         assert len(names - ports) >= 5, names
     else:
         assert dump.suffix == ".fst" and dump.stat().st_size > 0
+
+
+def test_the_shared_verilator_runtime_holds_no_object_built_against_a_design(sim_name):
+    # cocotb's main includes the design's Vtop.h: a copy of it in another
+    # design's build corrupts the heap. Whatever the cache holds must depend
+    # only on installed files (absolute paths), never on a build folder's.
+    if sim_name != "verilator":
+        pytest.skip("the runtime cache is Verilator's")
+    from hdl.motion.dac import AD5754RInterface
+    from mlcms.toolchain import BUILD, run_bench
+
+    run_bench("dac", lambda: AD5754RInterface(sclk_half_period=1), "sim.motion.dac_bench",
+              params={"half": 1}, key=(("sclk_half_period", 1),))
+    caches = [c for c in (BUILD / "sim" / "verilator").glob("_runtime-*")
+              if c.is_dir() and (c / ".complete").exists()]
+    assert caches
+    for cache in caches:
+        objects = sorted(cache.glob("*.o"))
+        assert objects and not (cache / "verilator.o").exists(), objects
+        for obj in objects:
+            words = obj.with_suffix(".d").read_text().replace("\\\n", " ").split()
+            local = [w for w in words if not w.endswith(":") and not w.startswith("/")]
+            assert not local, (obj.name, local)
