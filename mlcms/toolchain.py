@@ -287,9 +287,9 @@ def _digest(parts):
 # The Verilator runtime (verilated.cpp, verilated_vpi.cpp, ...) is the same
 # C++ for every design: about 5 s of compiling per design on this machine
 # (9 s of CPU, docs/testing.md), more than a small core's own model. It is
-# compiled once per Verilator, cocotb and trace setting and copied into each new build folder after
-# Verilator has written the makefile (the objects depend on it) and before
-# make runs, which then finds them up to date. cocotb's main (verilator.cpp)
+# compiled once per Verilator, cocotb and trace setting and copied into each
+# new build folder after Verilator has written the makefile (the objects
+# depend on it) and before make runs, which then finds them up to date. cocotb's main (verilator.cpp)
 # is not shared: it includes the design's own Vtop.h, and an object built
 # against another design's header corrupts the heap. An object is shared only
 # if its dependency list names no file of the build folder.
