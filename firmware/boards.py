@@ -29,12 +29,12 @@ BOARDS = ("icebreaker", "ulx3s")
 #: The switch: does a board's ground design include the CPT primary
 #: selector? (``GroundDesign(selector=...)``; ``mlcms build`` and every
 #: test that builds a board's design read it through
-#: :meth:`Board.options`.) The iCEBreaker's UP5K does not hold it next to
-#: the rest yet: 5338 of 5280 logic cells in main's board build (the
-#: design packed alone: 5089 on main, 5200 with issue 21's register file
-#: and SPI changes, ``docs/firmware.md``); set it to True once the receiver
-#: of issue 21 is in and the build fits at <= 90 % (4752).
-GROUND_SELECTOR = {"icebreaker": False, "ulx3s": True}
+#: :meth:`Board.options`.) Both boards build the whole design since issue
+#: 21's receiver and the pipelined transmitter and register file: the
+#: iCEBreaker's ground design with the selector is 4608 of 5280 logic
+#: cells (87 %) in the board build; a board that cannot hold it is set
+#: False here, and only here.
+GROUND_SELECTOR = {"icebreaker": True, "ulx3s": True}
 
 #: amaranth's tool variables, pointed at the YoWASP tools the project pins.
 TOOLS = {

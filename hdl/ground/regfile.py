@@ -311,10 +311,17 @@ class RegisterFile(wiring.Component):
                 m.d.comb += finish.eq(1)
                 m.next = "HUNT"
 
+        # The commit (or restore) takes effect in the cycle after the frame
+        # ends, from flip-flops: the checks (adders, comparators, the CRC)
+        # and the enable that fans out to every staging register are then
+        # not one path. Nothing else touches the staging registers in that
+        # cycle (the next data byte is a whole frame away).
+        commit_now, restore_now = Signal(), Signal()
+        m.d.sync += [commit.eq(commit_now), restore.eq(restore_now)]
         with m.If(finish):
             with m.If(p_valid):
                 count("overrun")
-                m.d.comb += restore.eq(1)
+                m.d.comb += restore_now.eq(1)
             with m.Else():
                 m.d.sync += [p_valid.eq(1), p_cmd.eq(cmd), p_addr.eq(addr), p_cnt.eq(cnt),
                              p_status.eq(status)]
@@ -322,8 +329,8 @@ class RegisterFile(wiring.Component):
                     for name, code in rm.STATUS.items():
                         with m.Case(code):
                             count(name)
-                m.d.comb += commit.eq((status == rm.STATUS["OK"]) & is_write)
-                m.d.comb += restore.eq(~commit)
+                m.d.comb += commit_now.eq((status == rm.STATUS["OK"]) & is_write)
+                m.d.comb += restore_now.eq(~commit_now)
 
         # ---- commit or restore: every write of a command in one cycle, or none
         for r in regs:

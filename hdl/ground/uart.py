@@ -158,23 +158,34 @@ class UARTTransmitter(wiring.Component):
         step = Signal(range(mod + inc))
         left = Signal(range(10))   # bits still to go after the one on the line
         shift = Signal(9)          # data bits then stop, LSB next
+        # ``wrap``: this cycle ends a bit (acc + inc >= mod), registered a
+        # cycle ahead from the accumulator's next value, so that ``ready``
+        # (which the register file's reply logic, CRC and all, waits on)
+        # comes from flip-flops and not from an adder and a comparator.
+        wrap = Signal(init=int(inc >= mod))
+        acc_next = Signal(range(mod))
+        accept = Signal()
         boundary = Signal()
-        m.d.comb += [step.eq(acc + inc), boundary.eq(self.busy & (step >= mod))]
-        m.d.comb += self.data.ready.eq(~self.busy | (boundary & (left == 0)))
+        m.d.comb += [step.eq(acc + inc), boundary.eq(self.busy & wrap),
+                     self.data.ready.eq(~self.busy | (boundary & (left == 0))),
+                     accept.eq(self.data.valid & self.data.ready)]
+        with m.If(accept & ~self.busy):
+            m.d.comb += acc_next.eq(0)
+        with m.Elif(boundary):
+            m.d.comb += acc_next.eq(step - mod)
+        with m.Elif(self.busy):
+            m.d.comb += acc_next.eq(step)
+        with m.Else():
+            m.d.comb += acc_next.eq(acc)
+        m.d.sync += [acc.eq(acc_next), wrap.eq(acc_next + inc >= mod)]
 
-        with m.If(self.busy):
-            with m.If(boundary):
-                m.d.sync += acc.eq(step - mod)
-                with m.If(left != 0):
-                    m.d.sync += [self.tx.eq(shift[0]), shift.eq(shift >> 1), left.eq(left - 1)]
-                with m.Else():
-                    m.d.sync += [self.tx.eq(1), self.busy.eq(0)]
+        with m.If(boundary):
+            with m.If(left != 0):
+                m.d.sync += [self.tx.eq(shift[0]), shift.eq(shift >> 1), left.eq(left - 1)]
             with m.Else():
-                m.d.sync += acc.eq(step)
-        with m.If(self.data.valid & self.data.ready):
+                m.d.sync += [self.tx.eq(1), self.busy.eq(0)]
+        with m.If(accept):
             # a byte that follows a stop bit keeps the timer's phase (exact rate)
-            with m.If(~self.busy):
-                m.d.sync += acc.eq(0)
             m.d.sync += [self.tx.eq(0), shift.eq(Cat(self.data.payload, Const(1, 1))),
                          left.eq(9), self.busy.eq(1)]
         return m

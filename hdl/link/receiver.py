@@ -55,6 +55,9 @@ class _Lane:
         self.index = Signal(7, name=f"lane{n}_index", init=3)   # Hamming index of the next bit
         self.syndrome = Signal(7, name=f"lane{n}_syndrome")
         self.damaged = Signal(name=f"lane{n}_damaged")        # a group valid for neither disparity
+        # the decoder's verdict on the group that just ended, registered
+        # (``damaged`` follows a cycle later: off the decoder's path)
+        self.bad = Signal(name=f"lane{n}_bad")
         self.overlapped = Signal(name=f"lane{n}_overlapped")  # another START was in flight
         self.last = (self.group == fmt.GROUPS) & (self.within == fmt.CHECK_BITS - 1)
 
@@ -218,6 +221,9 @@ class Receiver(wiring.Component):
         ended_lane = Signal(range(LANES))
         m.d.sync += ended.eq(0)
 
+        for ln in lanes:
+            with m.If(ln.bad):
+                m.d.sync += [ln.damaged.eq(1), ln.bad.eq(0)]
         with m.If(step):
             for n, ln in enumerate(lanes):
                 with m.If(ln.busy):
@@ -236,7 +242,7 @@ class Receiver(wiring.Component):
                             g = ln.group
                             m.d.sync += [ln.within.eq(0), ln.group.eq(g + 1)]
                             with m.If(~dec.valid_minus & ~dec.valid_plus):
-                                m.d.sync += ln.damaged.eq(1)
+                                m.d.sync += ln.bad.eq(1)
                             with m.If(g == fmt.GROUPS - 1):
                                 m.d.sync += ln.index.eq(1)   # p0
                             if n == 0:
@@ -249,7 +255,6 @@ class Receiver(wiring.Component):
                             m.d.sync += [ln.busy.eq(0), ended.eq(1), ended_lane.eq(n)]
 
             with m.If(match):
-                m.d.sync += st.start_seen.eq(st.start_seen + 1)
                 # Which lane: a free one; else one that cannot succeed
                 # without the correction; else the younger.
                 take = Signal(range(LANES))
@@ -269,7 +274,7 @@ class Receiver(wiring.Component):
                     other = lanes[1 - n]
                     with m.If(take == n):
                         m.d.sync += [ln.busy.eq(1), ln.group.eq(0), ln.within.eq(0), ln.index.eq(3),
-                                     ln.syndrome.eq(0), ln.damaged.eq(0),
+                                     ln.syndrome.eq(0), ln.damaged.eq(0), ln.bad.eq(0),
                                      ln.overlapped.eq(other.busy & ~other.last)]
                     with m.Elif(ln.busy & ~ln.last):
                         m.d.sync += ln.overlapped.eq(1)
@@ -373,7 +378,13 @@ class Receiver(wiring.Component):
                 m.d.sync += st.code.eq(st.code + 1)
             with m.Else():
                 m.d.sync += st.crc.eq(st.crc + 1)
-        m.d.sync += st.false_start.eq(st.false_start + failed + (step & match & preempted))
+        # The START counts from registered events (the detector's LUTs and
+        # a 32-bit carry chain are then not one path).
+        seen, pushed_out = Signal(), Signal()
+        m.d.sync += [seen.eq(step & match), pushed_out.eq(step & match & preempted)]
+        with m.If(seen):
+            m.d.sync += st.start_seen.eq(st.start_seen + 1)
+        m.d.sync += st.false_start.eq(st.false_start + failed + pushed_out)
 
         # For the proof (sim/link/formal.py): where the receiver decides.
         self.internals = dict(step=step, recent=recent, code=dec.code, fixing=fixing,

@@ -75,8 +75,22 @@ class Transmitter(wiring.Component):
         m.submodules.crc = crc_unit = crc.catalog.CRC16_USB(data_width=8).create()
 
         triggered = self.mode == "triggered"
-        # Bit on the line, 0..122; PACKET_BITS - 1 + idle in triggered mode.
-        index = Signal(range(PACKET_BITS), init=PACKET_BITS - 1)
+        # The bit on the line is index 0..122 (PACKET_BITS - 1 + idle in
+        # triggered mode). What is kept is ``nxt`` = index + 1, the bit that
+        # goes out at the next step, with the comparisons of it registered
+        # beside it (computed as it is loaded): no adder or comparator
+        # stands in front of the latch, the line and the encoder, the
+        # ground design's critical path.
+        nxt = Signal(range(PACKET_BITS + 1), init=PACKET_BITS)
+        in_start, in_body, in_check = Signal(), Signal(), Signal()
+        at_latch, at_end = Signal(), Signal(init=1)
+
+        def load(value):
+            m.d.sync += [nxt.eq(value), in_start.eq(value < START_BITS),
+                         in_body.eq((value >= START_BITS) & (value < START_BITS + BODY_BITS)),
+                         in_check.eq((value >= START_BITS + BODY_BITS) & (value < PACKET_BITS)),
+                         at_latch.eq(value == START_BITS), at_end.eq(value == PACKET_BITS)]
+
         idle = Signal(init=int(triggered))
         latched = Signal(64)
         crc_bytes = Signal(16)
@@ -106,22 +120,22 @@ class Transmitter(wiring.Component):
             m.d.comb += rate.restart.eq(start)
         step = Signal()
         m.d.comb += step.eq(rate.strobe & ~start & ~idle)
-        nxt = Signal(range(PACKET_BITS + 1))
-        m.d.comb += nxt.eq(index + 1)
 
-        # The byte of the group that starts at the next step (group + 1).
+        # The byte of the group that starts at the next group boundary
+        # (group + 1), registered: it is needed ten bit times after group
+        # or ``latched`` change, never in the cycle after.
         byte = Signal(8)
         with m.Switch(group + 1):
             for g in range(1, 10):
                 with m.Case(g):
                     if g < 8:
-                        m.d.comb += byte.eq(latched[8 * g:8 * g + 8])
+                        m.d.sync += byte.eq(latched[8 * g:8 * g + 8])
                     else:
-                        m.d.comb += byte.eq(crc_bytes[8 * (g - 8):8 * (g - 7)])
+                        m.d.sync += byte.eq(crc_bytes[8 * (g - 8):8 * (g - 7)])
         m.d.comb += [
             enc.data.eq(Mux(latch, payload[:8], byte)),
             enc.rd_in.eq(Mux(latch, 0, rd)),
-            latch.eq(step & (nxt == START_BITS)),
+            latch.eq(step & at_latch),
             self.busy.eq(~idle),
         ]
 
@@ -135,14 +149,17 @@ class Transmitter(wiring.Component):
 
         line = Signal()  # the bit that goes on the line at this step
         body_bit = Signal()
+        # CHECK bit k is at nxt = START_BITS + BODY_BITS + k: k from nxt's low bits
+        check_k = (nxt[:3] + (-(START_BITS + BODY_BITS)) % 8)[:3]
         with m.If(start):
-            m.d.sync += [index.eq(0), idle.eq(0), self.tx.eq(START >> 15 & 1)]
+            load(1)
+            m.d.sync += [idle.eq(0), self.tx.eq(START >> 15 & 1)]
         with m.Elif(triggered and idle & rate.strobe):
             m.d.sync += self.tx.eq(~self.tx)
         with m.Elif(step):
-            with m.If(nxt < START_BITS):
+            with m.If(in_start):
                 m.d.comb += line.eq(Const(START_WIRE, START_BITS).bit_select(nxt[:4], 1))
-            with m.Elif(nxt < START_BITS + BODY_BITS):
+            with m.Elif(in_body):
                 m.d.comb += body_bit.eq(1)
                 with m.If(latch | (within == 9)):
                     m.d.comb += [line.eq(enc.code[9]), feed.eq(~latch & (group + 1 < 8))]
@@ -152,15 +169,17 @@ class Transmitter(wiring.Component):
                 with m.Else():
                     m.d.comb += line.eq(shift[8])
                     m.d.sync += [shift.eq(shift << 1), within.eq(within + 1)]
-            with m.Elif(nxt < PACKET_BITS):
-                m.d.comb += line.eq(ham.bit_select((nxt - START_BITS - BODY_BITS)[:3], 1))
-            with m.If(nxt == PACKET_BITS):
+            with m.Elif(in_check):
+                m.d.comb += line.eq(ham.bit_select(check_k, 1))
+            with m.If(at_end):
                 if triggered:
                     m.d.sync += [idle.eq(1), self.tx.eq(~self.tx)]
                 else:
-                    m.d.sync += [index.eq(0), self.tx.eq(START >> 15 & 1)]
+                    load(1)
+                    m.d.sync += self.tx.eq(START >> 15 & 1)
             with m.Else():
-                m.d.sync += [index.eq(nxt), self.tx.eq(line)]
+                load(nxt + 1)
+                m.d.sync += self.tx.eq(line)
             with m.If(latch):
                 m.d.sync += [latched.eq(payload), group.eq(0), ham_index.eq(3),
                              ham.eq(Mux(line, 3, 0))]

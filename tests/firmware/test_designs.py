@@ -119,9 +119,9 @@ def test_a_missing_pin_is_an_error(board_name):
 def test_the_ground_selector_is_one_switch_in_boards_py():
     from firmware.boards import GROUND_SELECTOR, board
 
-    assert GROUND_SELECTOR == {"icebreaker": False, "ulx3s": True}
-    assert board("icebreaker").options("ground") == {"selector": False}
-    assert "selector" not in board("ulx3s").options("ground")      # the design's default: with it
+    assert GROUND_SELECTOR == {"icebreaker": True, "ulx3s": True}
+    for name in GROUND_SELECTOR:       # the design's default: with it
+        assert "selector" not in board(name).options("ground")
     brd = board("icebreaker")
     brd.data = {**brd.data, "options": {"ground": {"selector": True}}}
     with pytest.raises(ValueError, match=r"^constraints/icebreaker.toml sets the ground design's selector: "
