@@ -16,7 +16,7 @@ bit): +3.9 % / -4.0 % at 3 Mbaud on 24.756 MHz.
 
 from math import gcd
 
-from amaranth import Cat, Const, Module, Signal
+from amaranth import Cat, Const, Module, Mux, Signal
 from amaranth.lib import stream, wiring
 from amaranth.lib.cdc import FFSynchronizer
 from amaranth.lib.wiring import In, Out
@@ -154,30 +154,24 @@ class UARTTransmitter(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         inc, mod = self.increment, self.modulus
-        acc = Signal(range(mod))
-        step = Signal(range(mod + inc))
         left = Signal(range(10))   # bits still to go after the one on the line
         shift = Signal(9)          # data bits then stop, LSB next
-        # ``wrap``: this cycle ends a bit (acc + inc >= mod), registered a
-        # cycle ahead from the accumulator's next value, so that ``ready``
-        # (which the register file's reply logic, CRC and all, waits on)
-        # comes from flip-flops and not from an adder and a comparator.
-        wrap = Signal(init=int(inc >= mod))
-        acc_next = Signal(range(mod))
+        # The bit timer's accumulator ``acc`` (0 <= acc < mod) is kept as
+        # ``ahead`` = acc + inc - mod: a bit ends in a cycle exactly when
+        # ``ahead`` is not negative, so ``ready`` (which the register
+        # file's reply logic, CRC and all, waits on) comes from its sign
+        # flip-flop, not from an adder and a comparator; one adder of a
+        # chosen constant steps it.
+        ahead = Signal(range(inc - mod - 1, inc), init=inc - mod)
         accept = Signal()
         boundary = Signal()
-        m.d.comb += [step.eq(acc + inc), boundary.eq(self.busy & wrap),
+        m.d.comb += [boundary.eq(self.busy & ~ahead[-1]),
                      self.data.ready.eq(~self.busy | (boundary & (left == 0))),
                      accept.eq(self.data.valid & self.data.ready)]
         with m.If(accept & ~self.busy):
-            m.d.comb += acc_next.eq(0)
-        with m.Elif(boundary):
-            m.d.comb += acc_next.eq(step - mod)
+            m.d.sync += ahead.eq(inc - mod)         # acc = 0
         with m.Elif(self.busy):
-            m.d.comb += acc_next.eq(step)
-        with m.Else():
-            m.d.comb += acc_next.eq(acc)
-        m.d.sync += [acc.eq(acc_next), wrap.eq(acc_next + inc >= mod)]
+            m.d.sync += ahead.eq(ahead + Mux(boundary, inc - mod, inc))
 
         with m.If(boundary):
             with m.If(left != 0):

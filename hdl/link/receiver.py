@@ -288,11 +288,13 @@ class Receiver(wiring.Component):
         syndrome = Mux(e, lanes[1].syndrome, lanes[0].syndrome)
         body_flip = Signal(name="body_flip")
         flip_group = Signal(4, name="flip_group")
-        flip_bit = Signal(4, name="flip_bit")
+        flip_mask = Signal(10, name="flip_mask")   # the bit to flip, as a mask (a, first, the MSB)
+        # (the table gives the mask itself, not a bit number and a shifter
+        # behind it: a shallower path from the syndrome)
         with m.Switch(syndrome):
             for i, (b, g, k) in _flip_table().items():
                 with m.Case(i):
-                    m.d.comb += [body_flip.eq(b), flip_group.eq(g), flip_bit.eq(k)]
+                    m.d.comb += [body_flip.eq(b), flip_group.eq(g), flip_mask.eq((1 << 9) >> k)]
         m.d.comb += code_r.addr.eq(Cat(flip_group, e))
         f1, f1_lane, f1_body, f1_ecc, f1_fixed, f1_overlapped = (Signal(name=f"f1_{s}") for s in (
             "valid", "lane", "body", "ecc", "fixed", "overlapped"))
@@ -300,7 +302,7 @@ class Receiver(wiring.Component):
         f1_mask = Signal(10, name="f1_mask")   # the bit to flip, as a mask (a, first, the MSB)
         m.d.sync += [
             f1.eq(ended), f1_lane.eq(e), f1_body.eq(body_flip), f1_group.eq(flip_group),
-            f1_mask.eq(Const(1 << 9, 10) >> flip_bit), f1_ecc.eq(syndrome > fmt.PROTECTED_BITS),
+            f1_mask.eq(flip_mask), f1_ecc.eq(syndrome > fmt.PROTECTED_BITS),
             f1_fixed.eq(syndrome != 0),
             f1_overlapped.eq(Mux(e, lanes[1].overlapped, lanes[0].overlapped)),
         ]

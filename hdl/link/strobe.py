@@ -46,19 +46,19 @@ class FractionalStrobe(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        # The strobe is a register, computed one cycle ahead, so that the
-        # logic it drives starts at a flip-flop rather than after an adder
-        # and a comparator; the cycles it is high in are unchanged.
-        acc = Signal(range(self.modulus))
-        nxt = Signal(range(self.modulus + self.increment))
-        acc_next = Signal(range(self.modulus))
-        ahead = Signal(range(self.modulus + self.increment))
-        strobe = Signal(init=int(self.increment >= self.modulus))
-        m.d.comb += [
-            nxt.eq(acc + self.increment),
-            acc_next.eq(Mux(self.restart, 0, Mux(strobe, nxt - self.modulus, nxt))),
-            ahead.eq(acc_next + self.increment),
-            self.strobe.eq(strobe),
-        ]
-        m.d.sync += [acc.eq(acc_next), strobe.eq(ahead >= self.modulus)]
+        inc, mod = self.increment, self.modulus
+        # The accumulator ``acc`` (0 <= acc < mod) is kept as ``ahead`` =
+        # acc + inc - mod: the strobe is high in a cycle exactly when acc +
+        # inc wraps, that is when ``ahead`` is not negative, so the strobe
+        # is ``ahead``'s inverted sign bit (a flip-flop, no comparator), and
+        # the next value is one adder of a constant chosen by the strobe:
+        # acc' = acc + inc - (mod if strobe) gives ahead' = ahead + inc -
+        # (mod if strobe).
+        ahead = Signal(range(inc - mod - 1, inc), init=inc - mod)   # (signed even when inc = mod)
+        strobe = Signal()
+        m.d.comb += [strobe.eq(~ahead[-1]), self.strobe.eq(strobe)]
+        with m.If(self.restart):
+            m.d.sync += ahead.eq(inc - mod)
+        with m.Else():
+            m.d.sync += ahead.eq(ahead + Mux(strobe, inc - mod, inc))
         return m

@@ -92,8 +92,10 @@ class Transmitter(wiring.Component):
                          at_latch.eq(value == START_BITS), at_end.eq(value == PACKET_BITS)]
 
         idle = Signal(init=int(triggered))
-        latched = Signal(64)
-        crc_bytes = Signal(16)
+        # The bytes still to go, the next one in ``queue[:8]``: payload
+        # bytes 1..7 from the latch, shifted down a byte as each group
+        # begins, and the CRC loaded behind them (no byte multiplexer).
+        queue = Signal(7 * 8)
         rd = Signal()
         group = Signal(range(10))
         within = Signal(range(10))
@@ -102,15 +104,17 @@ class Transmitter(wiring.Component):
         ham_index = Signal(7)
 
         # CRC of the payload, fed the byte the encoder takes as each of
-        # groups 0..7 begins (no multiplexer of its own); done a cycle after
-        # group 7 begins, ten bit times before group 8 needs it.
+        # groups 0..7 begins; done a cycle after group 7 begins (``load_crc``
+        # then puts it in the queue), ten bit times before group 8 needs it.
         feed = Signal()
+        load_crc = Signal()
         m.d.comb += [
             crc_unit.start.eq(latch),
             crc_unit.data.eq(enc.data),
             crc_unit.valid.eq(latch | feed),
-            crc_bytes.eq(crc_unit.crc),
         ]
+        with m.If(load_crc):
+            m.d.sync += [queue[:16].eq(crc_unit.crc), load_crc.eq(0)]
 
         start = Signal()  # begin START bit 0 at the end of this cycle
         if triggered:
@@ -121,19 +125,8 @@ class Transmitter(wiring.Component):
         step = Signal()
         m.d.comb += step.eq(rate.strobe & ~start & ~idle)
 
-        # The byte of the group that starts at the next group boundary
-        # (group + 1), registered: it is needed ten bit times after group
-        # or ``latched`` change, never in the cycle after.
-        byte = Signal(8)
-        with m.Switch(group + 1):
-            for g in range(1, 10):
-                with m.Case(g):
-                    if g < 8:
-                        m.d.sync += byte.eq(latched[8 * g:8 * g + 8])
-                    else:
-                        m.d.sync += byte.eq(crc_bytes[8 * (g - 8):8 * (g - 7)])
         m.d.comb += [
-            enc.data.eq(Mux(latch, payload[:8], byte)),
+            enc.data.eq(Mux(latch, payload[:8], queue[:8])),
             enc.rd_in.eq(Mux(latch, 0, rd)),
             latch.eq(step & at_latch),
             self.busy.eq(~idle),
@@ -162,10 +155,11 @@ class Transmitter(wiring.Component):
             with m.Elif(in_body):
                 m.d.comb += body_bit.eq(1)
                 with m.If(latch | (within == 9)):
-                    m.d.comb += [line.eq(enc.code[9]), feed.eq(~latch & (group + 1 < 8))]
+                    m.d.comb += [line.eq(enc.code[9]), feed.eq(~latch & (group < 7))]
                     m.d.sync += [shift.eq(enc.code[:9]), rd.eq(enc.rd_out), within.eq(0)]
                     with m.If(~latch):
-                        m.d.sync += group.eq(group + 1)
+                        m.d.sync += [group.eq(group + 1), queue.eq(queue >> 8),
+                                     load_crc.eq(group == 6)]
                 with m.Else():
                     m.d.comb += line.eq(shift[8])
                     m.d.sync += [shift.eq(shift << 1), within.eq(within + 1)]
@@ -181,7 +175,7 @@ class Transmitter(wiring.Component):
                 load(nxt + 1)
                 m.d.sync += self.tx.eq(line)
             with m.If(latch):
-                m.d.sync += [latched.eq(payload), group.eq(0), ham_index.eq(3),
+                m.d.sync += [queue.eq(payload[8:]), group.eq(0), ham_index.eq(3),
                              ham.eq(Mux(line, 3, 0))]
             with m.Elif(body_bit):
                 m.d.sync += [ham_index.eq(after), ham.eq(ham ^ Mux(line, after, 0))]
