@@ -32,6 +32,10 @@ b = Path(sys.argv[1])
 mlcms.BUILD = mlcms.bench.BUILD = lb.BUILD = b
 import mlcms.toolchain as t
 t.BUILD = b
+import os
+if os.environ.get("MLCMS_TEST_LOADER"):     # mlcms program: a loader that blocks as a flash write does
+    import mlcms.commands.program as program
+    program.loader = lambda: os.environ["MLCMS_TEST_LOADER"]
 sys.argv = ["mlcms", *sys.argv[2:]]
 sys.exit(__import__("mlcms.cli").cli.main())
 """
@@ -52,22 +56,32 @@ def _marked(tag):
     return found
 
 
-def interrupt(argv, marker, build, delay=1.0, timeout=120, processes=1, wait=30):
+def interrupt(argv, marker, build, delay=1.0, timeout=120, processes=1, wait=30, env=None):
     """Run ``mlcms argv``, SIGINT it ``delay`` s after ``marker`` shows on
-    stderr and at least ``processes`` processes of the run are alive (itself
-    included: a tool under way); returns ``(exit status, stderr, processes of
-    the run seen at work, processes of the run left afterwards)``."""
+    stderr (a progress bar's text too, before its line ends) and at least
+    ``processes`` processes of the run are alive (itself included: a tool
+    under way); returns ``(exit status, stderr, processes of the run seen
+    at work, processes of the run left afterwards)``. ``env``: more of the
+    run's environment."""
     tag = f"MLCMS_TEST_RUN={uuid.uuid4().hex}"
-    env = {**os.environ, "PYTHONPATH": str(ROOT), tag.split("=")[0]: tag.split("=")[1]}
+    env = {**os.environ, "PYTHONPATH": str(ROOT), tag.split("=")[0]: tag.split("=")[1], **(env or {})}
     with subprocess.Popen([sys.executable, "-c", LAUNCH, str(build), *argv], cwd=ROOT, env=env,
-                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True) as p:
-        lines = []
-        reader = threading.Thread(target=lambda: lines.extend(p.stderr), daemon=True)
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) as p:
+        chunks = []
+
+        def read():
+            while chunk := os.read(p.stderr.fileno(), 65536):
+                chunks.append(chunk)
+
+        def text():
+            return b"".join(chunks).decode(errors="replace")
+
+        reader = threading.Thread(target=read, daemon=True)
         reader.start()
         try:
             t0 = time.monotonic()
-            while not any(marker in line for line in lines):
-                assert p.poll() is None, f"{argv} ended before {marker!r}: {''.join(lines)[-2000:]}"
+            while marker not in text():
+                assert p.poll() is None, f"{argv} ended before {marker!r}: {text()[-2000:]}"
                 assert time.monotonic() - t0 < timeout, f"no {marker!r} within {timeout} s"
                 time.sleep(0.05)
             while len(at_work := _marked(tag)) < processes:
@@ -85,7 +99,7 @@ def interrupt(argv, marker, build, delay=1.0, timeout=120, processes=1, wait=30)
                 p.wait()
             reader.join(timeout=5)
     time.sleep(0.5)
-    return code, "".join(lines), at_work, _marked(tag)
+    return code, text(), at_work, _marked(tag)
 
 
 def _no_staging_left(*folders):
@@ -191,3 +205,42 @@ def test_ctrl_c_in_a_study_makes_no_out_folder_and_is_one_line(tmp_path, argv, m
     assert (code, err.splitlines()[-1], left) == (130, f"mlcms {argv[0]}: interrupted", []), err[-2000:]
     assert "Traceback" not in err
     assert not out.exists()
+
+
+@pytest.mark.long(15)
+def test_ctrl_c_in_system_ends_the_simulator_and_leaves_the_old_outputs(tmp_path):
+    """Interrupted while its frames are simulated (the compiled design is the
+    tree's, in build/sim/, as the other system tests use it)."""
+    out = tmp_path / "system"
+    out.mkdir()
+    for name in ("system.json", "run.json", "system_delays.png"):
+        (out / name).write_text(f"old {name}\n")
+    code, err, at_work, left = interrupt(["system", "--packets", "200", "--out", str(out)], "simulating",
+                                         ROOT / "build", delay=1.0, processes=2, timeout=300)
+    assert len(at_work) >= 2, "the SIGINT came before the simulator ran"
+    assert (code, err.splitlines()[-1], left) == (130, "mlcms system: interrupted", []), err[-2000:]
+    assert "Traceback" not in err
+    assert sorted(p.name for p in out.iterdir()) == ["run.json", "system.json", "system_delays.png"]
+    assert all((out / n).read_text() == f"old {n}\n" for n in ("system.json", "run.json", "system_delays.png"))
+    _no_staging_left(out)
+
+
+def test_ctrl_c_in_program_ends_the_loader(tmp_path):
+    """No board here: a loader that blocks as a flash write does (and says it
+    began), put in place of openFPGALoader; the bitstream it reads is left
+    as it was."""
+    bitstream = tmp_path / "ground.bin"
+    bitstream.write_bytes(b"\xff\x00\x00\xff")
+    began = tmp_path / "began"
+    loader = tmp_path / "openfpgaloader-cli"
+    loader.write_text(f"#!/bin/sh\necho \"$@\" > {began}\nexec sleep 60\n")
+    loader.chmod(0o755)
+    code, err, at_work, left = interrupt(
+        ["program", "--board", "icebreaker", "--design", "ground", "--bitstream", str(bitstream)],
+        "mlcms program: writing ground", tmp_path / "build", delay=0.5, processes=2,
+        env={"MLCMS_TEST_LOADER": str(loader)})
+    assert len(at_work) >= 2 and began.read_text() == f"-b ice40_generic -f {bitstream}\n", \
+        "the SIGINT came before the loader ran"
+    assert (code, err.splitlines()[-1], left) == (130, "mlcms program: interrupted", []), err[-2000:]
+    assert "Traceback" not in err
+    assert bitstream.read_bytes() == b"\xff\x00\x00\xff"

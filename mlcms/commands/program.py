@@ -17,6 +17,10 @@ command line either way (``-f`` flash, ``-m`` SRAM):
 
 The bitstream is the one ``mlcms build --board B`` wrote under
 ``build/boards/B/D/``, or ``--bitstream FILE``.
+
+Ctrl-C ends the loader (``mlcms program: interrupted``, exit 130): a write
+cut short leaves the board's flash or SRAM part-written: run ``mlcms
+program`` again.
 """
 
 import subprocess
@@ -100,6 +104,11 @@ def run(args):
     if args.dry_run:
         print(" ".join(cmd))
         return 0
+    where = "configuration flash" if target(args) == "flash" else "SRAM (lost at power-off)"
+    # before the loader's first byte: a flash write takes seconds, and the
+    # loader's own output is kept for its last line
+    print(f"mlcms program: writing {args.design} to the {args.board}'s {where}: {' '.join(cmd)}",
+          file=sys.stderr, flush=True)
     p = subprocess.run(cmd, capture_output=True, text=True)
     if p.returncode != 0:
         text = (p.stderr or p.stdout).strip().splitlines()
@@ -109,6 +118,5 @@ def run(args):
         print(f"mlcms program: error: openFPGALoader failed: {last}", file=sys.stderr)
         return 1
     print(p.stdout.strip())
-    where = "configuration flash" if target(args) == "flash" else "SRAM (lost at power-off)"
     print(f"mlcms program: {args.design} written to the {args.board}'s {where}", file=sys.stderr)
     return 0
