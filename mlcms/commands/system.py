@@ -76,32 +76,46 @@ def check(args):
         raise UsageError(f"the system bench needs a simulator: {e}") from None
 
 
+#: Why a frame has no answer by design (the bench's ``unanswered_by_design``).
+NO_ANSWER = ("its downlink packet came while the platform's uplink sent a filler (the motors-off state's "
+             "back-to-back packets), and the platform drops the uplink trigger of a packet that comes during "
+             "a filler (firmware/platform.py): the first frame after the start-up or an outage is applied "
+             "(its DAC delay is there) but never answered (docs/system.md)")
+
+
+def _plural(n, word):
+    return f"{n} {word}{'' if n == 1 else 's'}"
+
+
+def _counts(c):
+    """A receiver's counters: the packets it lost, and the false STARTs apart."""
+    dropped = c["ecc"] + c["code"] + c["crc"]
+    return (f"{c['corrected']} corrected; {_plural(dropped, 'dropped decode')} (packets lost to ecc/code/crc); "
+            f"{_plural(c.get('false_start', 0), 'false START')} (a START pattern inside or between packets: "
+            f"not a lost packet, docs/link.md)")
+
+
 def _details(r):
     g, p = r["ground_counters"], r["platform_counters"]
     applied = {int(k) for k in r.get("dac_delay_by_frame_us", {})}
     answered = {int(k) for k in r.get("loop_delay_by_frame_us", {})}
-    settle = r.get("settle_frames", 0)
-    unanswered = sorted(applied - answered)
+    by_design = sorted(r.get("unanswered_by_design", []))
+    unanswered = sorted((applied | set(range(r["frames"]))) - answered - set(by_design))
     why = ""
     if unanswered:
-        early = [k for k in unanswered if k < settle]
-        why = (f"; not answered: frame{'s' if len(unanswered) > 1 else ''} "
-               + ", ".join(map(str, unanswered))
-               + (f" (the start-up: the first {settle} frames settle and are reported apart, "
-                  f"docs/system.md)" if early == unanswered else ""))
-    dropped = ("dropped decodes: START windows decoded and dropped, false STARTs (no packet) "
-               "among them")
+        why = (f"; not answered: frame{'s' if len(unanswered) > 1 else ''} " + ", ".join(map(str, unanswered)))
     rows = [
         ("run", f"{r['bit_rate'] / 1e6:.3f} Mbit/s, {r['mode']}, {r['frames']} frames at "
                 f"{r['control_hz'] / 1e3:g} kHz, BER {r['ber']:g}, crystals {r['ppm'][0]:+g}/{r['ppm'][1]:+g} ppm"),
-        ("downlink", f"{r['down_taken']} packets taken by the platform ({p['corrected']} corrected; "
-                     f"{p['ecc'] + p['code'] + p['crc']} {dropped})"),
-        ("uplink", f"{r['up_taken']} packets taken by the ground ({g['corrected']} corrected; "
-                   f"{g['ecc'] + g['code'] + g['crc']} {dropped})"),
-        ("answered", f"{r['answered']} of {r['frames']} frames: their answer (the uplink carrying "
-                     f"their enables back) reached the ground{why}"),
-        ("bit errors injected", f"{r['errors_injected'][0]} down, {r['errors_injected'][1]} up"),
+        ("downlink", f"{r['down_taken']} packets taken by the platform ({_counts(p)})"),
+        ("uplink", f"{r['up_taken']} packets taken by the ground ({_counts(g)})"),
+        ("answered", f"{r['answered']} of {r['frames'] - len(by_design)} frames that get an answer (the uplink "
+                     f"carrying their enables back reached the ground){why}"),
     ]
+    if by_design:
+        rows.append(("no answer by design",
+                     f"frame{'s' if len(by_design) > 1 else ''} {', '.join(map(str, by_design))}: {NO_ANSWER}"))
+    rows.append(("bit errors injected", f"{r['errors_injected'][0]} down, {r['errors_injected'][1]} up"))
     w = max(len(k) for k, _ in rows)
     return "\n".join(f"  {k:<{w}}  {v}" for k, v in rows)
 

@@ -60,13 +60,15 @@ from cocotb.task import bridge
 from cocotb.triggers import Timer
 from cocotb.utils import get_sim_time
 
+from contract.link import UPLINK_LEAD
 from contract.payload import DOWNLINK, MOTORS, UPLINK, pack, unpack
 from firmware.platform import MOTOR_COUNTS_PER_PERIOD
+from hdl.link.receiver import COUNTERS as PORT_COUNTERS
 from host.driver import Driver
 from host.driver import spi as spiframe
 from host.ground import spi_frame as spiframe_timing
 from host.link.packet import PACKET_BITS
-from host.link.receiver import Receiver
+from host.link.receiver import COUNTERS as LINK_COUNTERS, Receiver
 from host.motion.commutator import CommutatorModel, MultiCommutatorModel
 from host.platform.watchdog import timeout_cycles
 from sim.driver.transport import CocotbTransport
@@ -301,8 +303,7 @@ def analyse(sysm):
             undetected += 1
             dut._log.info(f"downlink payload nobody sent: {unpack(DOWNLINK, int(p))}")
     raw = int(dut.platform__link.value)
-    plat_stats = {k: (raw >> (32 * j)) & 0xFFFFFFFF for j, k in
-                  enumerate(("start_seen", "ok", "corrected", "ecc", "code", "crc"))}
+    plat_stats = {k: (raw >> (32 * j)) & 0xFFFFFFFF for j, k in enumerate(PORT_COUNTERS)}   # the port's layout
     assert plat_stats == {k: down.stats[k] for k in plat_stats}, \
         f"platform link counters {plat_stats}, host model {down.stats}"
 
@@ -446,6 +447,25 @@ def analyse(sysm):
                 if any(abs(v - c) <= 1 for v in readable):
                     read_loop[f["k"]] = loop[f["k"]]
                 break
+    # Frames with no answer by design: the platform drops the uplink trigger
+    # of a downlink packet that comes while a filler (a back-to-back packet
+    # of the motors-off state, latched with the watchdog bit set) is on the
+    # line (firmware/platform.py), so the first frame after the start-up or
+    # an outage is applied but not answered. Such a frame's packet was taken
+    # by the platform, and the uplink packet on the air at its trigger
+    # (UPLINK_LEAD bits before its end) is one the ground took with the
+    # watchdog bit set.
+    no_answer = {}
+    for t_d, k in zip(down_t, down_k):
+        if k is None or k in loop or k in no_answer or not 0 <= k < FRAMES:
+            continue
+        t_strobe = t_d - UPLINK_LEAD * bit_ps
+        # the uplink packet's air time (its 123 bits, then the receiver's
+        # latency and the radio's delay), a bit either side
+        on_air = [fields for c, fields in ups
+                  if sysm.gb.t0 + c * pg - (PACKET_BITS + 1) * bit_ps <= t_strobe <= sysm.gb.t0 + c * pg + bit_ps]
+        if on_air and all(fields["watchdog"] for fields in on_air):
+            no_answer[k] = "filler"
     # --- encoder edge to the position readable at the ground port (motor 0,
     # moving up): the decoder's count reaches k where x crosses k - 0.15 (k
     # odd: the A line) or k + 0.1 (k even: the B line), SKEW; the first uplink
@@ -468,6 +488,7 @@ def analyse(sysm):
         if seen is not None and seen - t_edge < 4 * PACKET_BITS * bit_ps + sysm.control_ps:
             encoder.append((seen - t_edge) / 1e6)
     return dict(down=down, up=up, dac_delay=dac_delay, loop=loop, read_loop=read_loop, undetected=undetected,
+                no_answer=no_answer,
                 applied=applied,
                 encoder=encoder,
                 garbage_enables=garbage_enables, watchdog_us=watchdog_us, updates=len(updates),
@@ -561,7 +582,7 @@ async def system(dut):
     steady = steady_frames()
     # the counters as the driver read them over the UART: the host model's on
     # the line up to the read (packets still arrive while it runs, free-running)
-    names = ("start_seen", "ok", "corrected", "ecc", "code", "crc")
+    names = LINK_COUNTERS
     got = {k: ground_counters[f"rx_{k}"] for k in names}
     since = max(s.restarts, default=0)        # the counters start again at a restart
     lo, hi = (Receiver(CLK_HZ, BIT_RATE, 1).run(s.rec["ground_rx"].line(c)[since:]).stats
@@ -579,6 +600,11 @@ async def system(dut):
         # a clean channel: every frame after the start-up reaches the DAC and is answered
         lost = sorted(k for k in steady if k not in r["dac_delay"] or k not in r["loop"])
         assert not lost, f"clean channel, frames not applied or not answered: {lost} (SCLK {SCLK_HZ:.0f} Hz)"
+        # and every frame of the start-up too, but the one whose trigger fell in a filler
+        unanswered = sorted(set(range(FRAMES)) - set(r["loop"]) - set(r["no_answer"]))
+        assert not unanswered, f"clean channel, frames not answered for no known reason: {unanswered}"
+        assert set(r["no_answer"]) <= set(r["dac_delay"]), \
+            f"clean channel, frames with no answer by design not applied: {sorted(r['no_answer'])}"
     result = {
         "mode": MODE, "bit_rate": BIT_RATE, "frames": FRAMES, "control_hz": CONTROL_HZ, "ber": BER,
         "ppm": PPM, "settle_frames": SETTLE, "steady_frames": len(steady),
@@ -590,7 +616,8 @@ async def system(dut):
         "loop_delay_by_frame_us": {str(k): round(v, 3) for k, v in sorted(r["loop"].items())},
         "dac_delay_by_frame_us": {str(k): round(v, 3) for k, v in sorted(r["dac_delay"].items())},
         "packets": FRAMES, "down_taken": len(r["down"].payloads), "up_taken": len(up.payloads),
-        "answered": len(r["loop"]), "answers_read": len(r["read_loop"]), "undetected": r["undetected"], "garbage_enables": r["garbage_enables"],
+        "answered": len(r["loop"]), "answers_read": len(r["read_loop"]),
+        "unanswered_by_design": sorted(r["no_answer"]), "undetected": r["undetected"], "garbage_enables": r["garbage_enables"],
         "watchdog_us_max": max(r["watchdog_us"], default=None), "dac_updates": r["updates"],
         "errors_injected": [s.down.errors, s.up.errors], "uart_sends": UART_SENDS,
         "uart_sends_applied": len(by_uart), "faults": FAULTS, "recovered": recovered, "config": str(config),

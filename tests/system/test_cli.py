@@ -62,22 +62,29 @@ def test_a_failed_run_is_one_line_exit_1_and_writes_nothing(capsys, tmp_path, mo
 
 
 def test_the_run_says_why_a_frame_of_a_clean_run_is_not_answered():
-    """BER 0, 10 frames: frame 0 reaches the DAC, its answer is not seen (the
+    """BER 0, 10 frames: frame 0 reaches the DAC but has no answer by design,
+    counted apart; the uplink's false START is no dropped decode (the
     figures of `mlcms system --packets 10` at 1.28 Mbit/s, sync)."""
     from mlcms.commands.system import _details
 
     r = {"bit_rate": BIT_RATE, "mode": "sync", "frames": 10, "control_hz": 8000, "ber": 0.0,
          "ppm": [50.0, -50.0], "settle_frames": 4, "down_taken": 10, "up_taken": 14, "answered": 9,
-         "errors_injected": [0, 0],
+         "errors_injected": [0, 0], "unanswered_by_design": [0],
          "dac_delay_by_frame_us": {str(k): 108.0 for k in range(10)},
          "loop_delay_by_frame_us": {str(k): 169.6 for k in range(1, 10)},
-         "platform_counters": {"corrected": 0, "ecc": 0, "code": 0, "crc": 0},
-         "ground_counters": {"corrected": 0, "ecc": 0, "code": 1, "crc": 0}}
-    text = _details(r)
-    assert ("answered             9 of 10 frames: their answer (the uplink carrying their enables back) "
-            "reached the ground; not answered: frame 0 (the start-up: the first 4 frames settle and are "
-            "reported apart, docs/system.md)") in text
-    assert "1 dropped decodes: START windows decoded and dropped, false STARTs (no packet) among them" in text
+         "platform_counters": {"corrected": 0, "ecc": 0, "code": 0, "crc": 0, "false_start": 0},
+         "ground_counters": {"corrected": 0, "ecc": 0, "code": 0, "crc": 0, "false_start": 1}}
+    text = " ".join(_details(r).split())
+    assert ("answered 9 of 9 frames that get an answer (the uplink carrying their enables back reached the "
+            "ground) no answer by design frame 0: its downlink packet came while the platform's uplink sent "
+            "a filler") in text
+    assert ("14 packets taken by the ground (0 corrected; 0 dropped decodes (packets lost to ecc/code/crc); "
+            "1 false START (a START pattern inside or between packets: not a lost packet, docs/link.md))") in text
+    # a frame lost for another reason is named as such, not as one by design
+    r["loop_delay_by_frame_us"].pop("5")
+    r["answered"] = 8
+    assert "answered 8 of 9 frames that get an answer (the uplink carrying their enables back reached the " \
+           "ground); not answered: frame 5 no answer" in " ".join(_details(r).split())
 
 
 @pytest.mark.long(8)
@@ -98,6 +105,16 @@ def test_json_run_prints_only_json_with_the_bench_keys(capsys, tmp_path):
     # one packet per frame: a frame is lost when its packet is not taken
     assert r["packets_lost"] == 12 - run_["down_taken"]
     assert r["undetected"] == r["garbage_enables"] == 0
+    # a clean line: no packet dropped either way (the uplink's false STARTs,
+    # if any, counted apart), and every frame answered but frame 0, which the
+    # bench finds came during the platform's start-up filler packets (before:
+    # the ground counted a false START as a dropped decode, code 1, and
+    # frame 0 was named without its cause)
+    for counters in (run_["ground_counters"], run_["platform_counters"]):
+        assert counters["ecc"] + counters["code"] + counters["crc"] == 0, counters
+        assert counters["start_seen"] == counters["ok"] + counters["false_start"], counters
+    assert run_["unanswered_by_design"] == [0] and sorted(map(int, run_["loop_delay_by_frame_us"])) == \
+        list(range(1, 12)) and "0" in run_["dac_delay_by_frame_us"]
     # the loop's floor: two packets' 107 bits after START on the air
     assert loop["min"] >= 2 * 107 * 1e6 / BIT_RATE
     assert "frame" in err                     # the progress bar
