@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from mlcms import cli
+from mlcms import ROOT, cli
 from tests.test_commands import run
 
 BIT_RATE = 1_280_000
@@ -87,6 +87,30 @@ def test_the_run_says_why_a_frame_of_a_clean_run_is_not_answered():
            "ground); not answered: frame 5 no answer" in " ".join(_details(r).split())
 
 
+def setpoint_bound_cycles(bit_rate, clk_hz=24_756_000):
+    """docs/firmware.md's bound on a frame's end (the SCLK edge of MOSI bit
+    63) to its first DAC update, synchronised, cycles: (least, most)."""
+    import sim.firmware.platform_bench as platform
+    from host.ground.spi_frame import latch_cycles
+    from mlcms.bench.system import sclk_hz_for
+
+    bit = clk_hz / bit_rate
+    # CS_n's fall to the trigger (1..2), the latch, less the frame's 64 SCLK periods
+    spi = [c + latch_cycles(clk_hz, bit_rate) - 64 * clk_hz / sclk_hz_for(bit_rate) for c in (1, 2)]
+    # latch to packet.valid: 106.5 bit times and 11 cycles, a 16x sample either
+    # way (the platform's phase), 0.3 for the crystals and the radio
+    air = [106.5 * bit + 11 - bit / 16 - 0.3, 106.5 * bit + 11 + bit / 16 + 0.3]
+    platform_side = [1 + platform.COMM_LATENCY + platform.DAC_LOOP,
+                     1 + platform.COMM_ROUND + platform.COMM_LATENCY + 2 * platform.DAC_LOOP]
+    return tuple(a + b + c for a, b, c in zip(spi, air, platform_side))
+
+
+def test_the_setpoint_bound_is_the_one_docs_firmware_states():
+    lo, hi = setpoint_bound_cycles(BIT_RATE)
+    doc = " ".join((ROOT / "docs" / "firmware.md").read_text().split())
+    assert f"**frame end to the DAC** | **{lo:.1f} .. {hi:.1f} ({lo / 24.756:.1f} .. {hi / 24.756:.1f} us)**" in doc
+
+
 @pytest.mark.long(8)
 def test_json_run_prints_only_json_with_the_bench_keys(capsys, tmp_path):
     """12 frames at 1.28 Mbit/s, synchronised (the build of tests/system/test_system.py)."""
@@ -115,6 +139,10 @@ def test_json_run_prints_only_json_with_the_bench_keys(capsys, tmp_path):
         assert counters["start_seen"] == counters["ok"] + counters["false_start"], counters
     assert run_["unanswered_by_design"] == [0] and sorted(map(int, run_["loop_delay_by_frame_us"])) == \
         list(range(1, 12)) and "0" in run_["dac_delay_by_frame_us"]
+    # the setpoint latency within docs/firmware.md's bound, term by term
+    lo, hi = setpoint_bound_cycles(BIT_RATE)
+    dac = r["dac_delay_us"]["sync"][rate]
+    assert lo <= dac["min"] * 24.756 and dac["max"] * 24.756 <= hi, (lo, dac, hi)
     # the loop's floor: two packets' 107 bits after START on the air
     assert loop["min"] >= 2 * 107 * 1e6 / BIT_RATE
     assert "frame" in err                     # the progress bar
