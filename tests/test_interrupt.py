@@ -209,13 +209,14 @@ def test_ctrl_c_in_a_study_makes_no_out_folder_and_is_one_line(tmp_path, argv, m
 
 @pytest.mark.long(15)
 def test_ctrl_c_in_system_ends_the_simulator_and_leaves_the_old_outputs(tmp_path):
-    """Interrupted while its frames are simulated (the compiled design is the
-    tree's, in build/sim/, as the other system tests use it)."""
+    """Interrupted while the simulator runs (the design configured over the
+    simulated UART; the compiled design is the tree's, in build/sim/, as the
+    other system tests use it)."""
     out = tmp_path / "system"
     out.mkdir()
     for name in ("system.json", "run.json", "system_delays.png"):
         (out / name).write_text(f"old {name}\n")
-    code, err, at_work, left = interrupt(["system", "--packets", "200", "--out", str(out)], "simulating",
+    code, err, at_work, left = interrupt(["system", "--packets", "200", "--out", str(out)], "configuring over the UART",
                                          ROOT / "build", delay=1.0, processes=2, timeout=300)
     assert len(at_work) >= 2, "the SIGINT came before the simulator ran"
     assert (code, err.splitlines()[-1], left) == (130, "mlcms system: interrupted", []), err[-2000:]
