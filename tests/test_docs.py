@@ -143,4 +143,4 @@ def test_firmware_doc_states_the_setpoint_bound_the_platform_bench_checks():
             f"({bench.COMM_ROUND}) until the motor's channel is sampled + its compute "
             f"({bench.COMM_LATENCY}, `MultiCommutatorModel.latency_cycles`) + two DAC loops "
             f"(2 x {bench.DAC_LOOP})") in doc
-    assert "SPI frame (630)" in doc and "(604)" not in doc
+    assert "SPI frame (691)" in doc and "(604)" not in doc and "(630)" not in doc

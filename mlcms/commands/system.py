@@ -134,8 +134,13 @@ def run(args):
     names = {"emit": "emitting the Verilog", "compile": "building (cached per design)",
              "configure": "configuring over the UART", "simulate": "simulating", "done": "checking"}
     with bar(args.packets, "system", unit="frame") as b:
+        shown = [None]
+
         def follow(phase, k):
-            b.set_postfix_str(names[phase], refresh=False)
+            # a new phase is drawn at once (the bar itself redraws at most
+            # every few seconds), so the user sees where the run is
+            b.set_postfix_str(names[phase], refresh=phase != shown[0])
+            shown[0] = phase
             b.update(k - b.n)
         try:
             r = bench.run(args.rate, args.mode, args.packets, ber=args.ber, seed=args.seed, on_progress=follow)
