@@ -32,6 +32,19 @@ Keys of ``build/bench/system.json`` (rates as strings in bit/s):
   fault scenario's included; ``undetected``: packets taken that nobody sent; ``garbage_enables``:
   DAC updates with a motor on that no valid packet commanded (must be 0).
 
+- ``link_identity``: two systems in one room (issue 21), two ground +
+  platform pairs of format 2 on one downlink channel, each platform's
+  receiver captured by the other pair's ground for 375 us of every 1000 us
+  (``sim/system/two_pairs_bench.py``, :data:`TWO_PAIRS_FRAMES` frames a
+  pair): ``cured`` with two identities, ``baseline`` with both pairs built
+  and configured with one; per platform (``platform_a``, ``platform_b``)
+  and summed: ``foreign_taken`` (packets of the other pair the link's own
+  checks passed), ``foreign_dropped`` (the platform's ``downlink_dropped``
+  counter), ``foreign_obeyed`` (passed on to its watchdog and motors),
+  ``foreign_frames_on_dac`` (the other pair's frames whose currents its DACs
+  showed), ``own_taken``, ``own_obeyed``, ``own_frames_on_dac``,
+  ``undetected``, and ``frames`` per pair.
+
 Uplink losses are not in ``packets_lost``: the bench does not report how
 many uplink packets the platform sent, so a loss count of them would be a
 guess (``mlcms system`` shows the ground receiver's dropped decodes).
@@ -208,6 +221,84 @@ def run(bit_rate, mode, frames, *, ber=0.0, faults=(), seed=1, ppm=PPM, sclk_hz=
         return json.loads(result.read_text())
 
 
+#: The link identity's two-pair runs: frames per pair (full, quick).
+TWO_PAIRS_FRAMES = {False: 500, True: 12}
+
+
+def two_pairs_jobs(quick):
+    """The two-pair runs: two identities (``cured``), and one identity for
+    both pairs, built and configured alike (``baseline``)."""
+    from sim.system.two_pairs import IDENTITIES
+
+    same = (IDENTITIES[0],) * 2
+    frames = TWO_PAIRS_FRAMES[quick]
+    return [dict(kind="two_pairs", case="cured", frames=frames, identities=IDENTITIES,
+                 ground_identities=IDENTITIES),
+            dict(kind="two_pairs", case="baseline", frames=frames, identities=same, ground_identities=same)]
+
+
+def run_two_pairs(job, on_progress=None, poll_s=0.25):
+    """One two-pair run (``sim.system.two_pairs.run``), followed as :func:`run`
+    follows a system run; returns its figures.
+
+    Raises
+    ------
+    RunFailed
+        The bench's checks failed.
+    """
+    from sim.system.two_pairs import run as two_pairs
+
+    with tempfile.TemporaryDirectory(prefix="mlcms-two-pairs-") as tmp:
+        progress = Path(tmp) / "progress"
+        progress.write_text("")
+        state = {"error": None, "result": None}
+
+        def work():
+            try:
+                state["result"] = two_pairs(frames=job["frames"], identities=job["identities"],
+                                            ground_identities=job["ground_identities"],
+                                            progress=str(progress), emit_lock=_EMIT_LOCK)
+            except BaseException as e:       # handed to the caller's thread
+                state["error"] = e
+
+        worker = threading.Thread(target=work, name=f"two-pairs-{job['case']}", daemon=True)
+        worker.start()
+        k = 0
+        while worker.is_alive():
+            worker.join(poll_s)
+            lines = progress.read_text().split()
+            if len(lines) >= 2:
+                k = int(lines[-2])
+            if on_progress is not None:
+                on_progress("simulate" if k else "build", k)
+        e = state["error"]
+        if isinstance(e, AssertionError):
+            text = [line.strip() for line in str(e).strip().splitlines() if line.strip()]
+            raise RunFailed(f"two pairs ({job['case']}): {' '.join(text[:2])[:300]}") from None
+        if e is not None:
+            raise e
+        if on_progress is not None:
+            on_progress("done", job["frames"])
+        return state["result"]
+
+
+#: Per platform, the ``link_identity`` keys and the two-pair bench's names for them.
+IDENTITY_KEYS = (("foreign_taken", "taken_foreign"), ("foreign_dropped", "downlink_dropped"),
+                 ("foreign_obeyed", "passed_foreign"), ("foreign_frames_on_dac", "foreign_frames_on_dac"),
+                 ("own_taken", "taken_own"), ("own_obeyed", "passed_own"),
+                 ("own_frames_on_dac", "own_frames_on_dac"), ("undetected", "undetected"))
+
+
+def identity_figures(cured, baseline):
+    """``link_identity`` from the two two-pair runs' figures."""
+    out = {}
+    for case, r in (("cured", cured), ("baseline", baseline)):
+        per = {x: {k: r[x][v] for k, v in IDENTITY_KEYS} for x in ("platform_a", "platform_b")}
+        out[case] = {**per, **{k: sum(p[k] for p in per.values()) for k, _ in IDENTITY_KEYS},
+                     "frames": r["frames"], "identities": r["identities"]}
+    return out
+
+
 def triple(stats):
     """``{mean, min, max}`` of a bench statistic (None where nothing was measured)."""
     if not stats:
@@ -317,18 +408,25 @@ def measure(quick):
     jobs = [dict(bit_rate=rate, mode=mode, frames=frames) for mode in MODES for rate in RATES]
     jobs.append(dict(LOSS, frames=LOSS_FRAMES[quick]))
     jobs.append(dict(bit_rate=FAULT_RATE, mode="sync", ber=LOSS["ber"], **FAULTS[quick]))
+    # the link identity's runs first: the longest of the full bench
+    pairs = two_pairs_jobs(quick)
+    jobs = pairs + jobs
     t0 = time.perf_counter()
-    _say(f"bench system: {len(jobs) - 2} delay runs of {frames} frames (4 rates x sync/free, clean channel), "
+    _say(f"bench system: {len(jobs) - 4} delay runs of {frames} frames (4 rates x sync/free, clean channel), "
          f"a loss run ({LOSS_FRAMES[quick]} frames, BER {LOSS['ber']:g}) and a fault scenario "
-         f"({FAULTS[quick]['frames']} frames, the same BER), two at a time; each rate's design is emitted and built once "
+         f"({FAULTS[quick]['frames']} frames, the same BER), and the link identity's two runs of two pairs on one "
+         f"channel ({TWO_PAIRS_FRAMES[quick]} frames a pair), two at a time; each design is emitted and built once "
          f"(Verilator: 1-2 min each, then cached in build/sim/)")
     lock = threading.Lock()
     done = {}
     failures = []
     with bar(sum(j["frames"] for j in jobs), "bench system", unit="frame") as b:
         def one(i, job):
-            name = (f"{job['bit_rate'] / 1e6:.3f} Mbit/s {job['mode']}"
-                    f"{' faults' if job.get('faults') else ''}{' BER %g' % job['ber'] if job.get('ber') else ''}")
+            if job.get("kind") == "two_pairs":
+                name = f"two pairs on one channel, {job['case']}"
+            else:
+                name = (f"{job['bit_rate'] / 1e6:.3f} Mbit/s {job['mode']}"
+                        f"{' faults' if job.get('faults') else ''}{' BER %g' % job['ber'] if job.get('ber') else ''}")
             phases = {}
 
             def follow(phase, k):
@@ -341,6 +439,8 @@ def measure(quick):
                     done[i] = k
 
             try:
+                if job.get("kind") == "two_pairs":
+                    return run_two_pairs(job, on_progress=follow)
                 return run(on_progress=follow, **job)
             except RunFailed as e:
                 with lock:
@@ -359,7 +459,9 @@ def measure(quick):
         pool.shutdown()
     if failures:
         raise RuntimeError(f"{len(failures)} system run(s) failed, nothing written: " + "; ".join(failures))
+    results, identity = results[len(pairs):], results[:len(pairs)]
     out = figures(results[:-2], extra=results[-2:])
+    out["link_identity"] = identity_figures(*identity)
     dest = folder()
     (dest / RUNS_FILE).write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
     save(delays(out), dest / FIGURE)
@@ -379,6 +481,10 @@ HEADLINE = (
     ("undetected", "packets taken that nobody sent", ""),
     ("garbage_enables", "motor enables no valid packet commanded", ""),
     ("watchdog_us_max", "watchdog: last good packet to zero current, worst", "us"),
+    ("link_identity.cured.foreign_taken", "two pairs, two identities: packets of the other pair taken", ""),
+    ("link_identity.cured.foreign_dropped", "  dropped and counted (downlink_dropped)", ""),
+    ("link_identity.cured.foreign_obeyed", "  obeyed", ""),
+    ("link_identity.baseline.foreign_obeyed", "two pairs, one identity: packets of the other pair obeyed", ""),
 )
 #: Folders of build/ the runs write besides build/bench/ (the compiled designs).
 OUTPUTS = ("sim",)

@@ -89,8 +89,12 @@ def simulation_top(bit_rate=1_280_000, identities=IDENTITIES):
     return TwoPairsTop(clk_hz=CLK_HZ, bit_rate=bit_rate, identities=tuple(identities))
 
 
+#: Emitted Verilog per (bit rate, identities), in this process (emitting takes seconds).
+_VERILOG = {}
+
+
 def run(*, frames, ground_identities, bit_rate=1_280_000, identities=IDENTITIES, seed=1, progress=None,
-        **params):
+        emit_lock=None, **params):
     """One run of the two-pair bench; returns its figures (the bench's ``result`` JSON).
 
     Parameters
@@ -100,22 +104,39 @@ def run(*, frames, ground_identities, bit_rate=1_280_000, identities=IDENTITIES,
     ground_identities : (int, int)
         What the bench writes into ground A's and ground B's ``link_identity``:
         ``identities`` for two properly configured pairs; ``(identities[0],
-        identities[0])`` for the baseline, two pairs sealing with one identity.
+        identities[0])`` for the uncured case seen from platform A (ground B
+        seals with platform A's identity).
     identities : (int, int)
-        The platforms' build identities.
+        The platforms' build identities (``(I, I)``: two pairs built alike,
+        the baseline of ``mlcms bench system``).
     progress : str or None
         A file the bench appends ``k frames`` to every 10 frames.
+    emit_lock : context manager or None
+        Held while the design is emitted (Amaranth elaborates in this
+        process: one emit at a time when runs go in threads).
     params : further bench parameters (``sim/system/two_pairs_bench.py``).
+
+    Raises
+    ------
+    AssertionError
+        The bench's checks failed (``mlcms.toolchain.simulate``).
     """
-    from mlcms.toolchain import run_bench
+    import contextlib
+
+    from mlcms import toolchain
 
     check_int(frames, "Frame count", minimum=1, maximum=20_000)
     ground_identities = [check_identity(i) for i in ground_identities]
+    identities = tuple(check_identity(i) for i in identities)
+    key = (bit_rate, identities)
+    with emit_lock or contextlib.nullcontext():
+        if key not in _VERILOG:
+            _VERILOG[key] = toolchain.emit(simulation_top(bit_rate, identities), NAME)
+    build_dir = toolchain.compile_design(NAME, {f"{NAME}.v": _VERILOG[key]}, NAME)
     with tempfile.TemporaryDirectory(prefix="mlcms-two-pairs-") as tmp:
         result = Path(tmp) / "result.json"
-        run_bench(NAME, lambda: simulation_top(bit_rate, identities), "sim.system.two_pairs_bench",
-                  params={**params, "bit_rate": bit_rate, "frames": frames, "seed": seed,
-                          "identities": list(identities), "ground_identities": ground_identities,
-                          "result": str(result), **({"progress": progress} if progress else {})},
-                  key=(NAME, CLK_HZ, bit_rate, tuple(identities)))
+        toolchain.simulate(build_dir, NAME, "sim.system.two_pairs_bench",
+                           params={**params, "bit_rate": bit_rate, "frames": frames, "seed": seed,
+                                   "identities": list(identities), "ground_identities": ground_identities,
+                                   "result": str(result), **({"progress": progress} if progress else {})})
         return json.loads(result.read_text())
