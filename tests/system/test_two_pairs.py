@@ -80,3 +80,18 @@ def test_two_different_identities_never_accept_each_others_intact_packets():
     bits = encode_packets(data[:4], version=2, identity=IB)
     assert (decode_packets(bits, version=2, identity=IA)[1] == 5).all()   # "check"
     assert (decode_packets(bits, version=2, identity=IB)[1] == 0).all()
+
+
+def test_bad_parameters_of_the_two_pair_top_and_the_capture_channel_are_refused_at_construction():
+    from sim.system.shared_channel import CaptureChannel
+    from sim.system.two_pairs import TwoPairsTop
+
+    with pytest.raises(TypeError, match=r"^Identities must be a tuple \(platform A, platform B\), not \(1,\)$"):
+        TwoPairsTop(identities=(1,))
+    with pytest.raises(ValueError, match=r"^Link identity must be an integer in 0\.\.4095, not 5000$"):
+        TwoPairsTop(identities=(5000, 1))
+    with pytest.raises(ValueError, match=r"^Capture period must be a positive integer, not 0$"):
+        CaptureChannel(None, None, None, period_ps=0, other_ps=0)
+    with pytest.raises(ValueError, match=r"^Capture time of the other transmitter must be an integer "
+                                         r"in 0\.\.10, not 11$"):
+        CaptureChannel(None, None, None, period_ps=10, other_ps=11)
