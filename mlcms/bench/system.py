@@ -270,7 +270,7 @@ def run_two_pairs(job, on_progress=None, poll_s=0.25):
             if len(lines) >= 2:
                 k = int(lines[-2])
             if on_progress is not None:
-                on_progress("simulate" if k else "build", k)
+                on_progress("simulate" if lines else "build", k)
         e = state["error"]
         if isinstance(e, AssertionError):
             text = [line.strip() for line in str(e).strip().splitlines() if line.strip()]
