@@ -469,10 +469,11 @@ def measure(quick):
 
 
 #: How long a run takes (docs/system.md, this 2-core machine, shared).
-ESTIMATE = {False: "about 5 min with the four designs built (4 min 48 s at load 2-2.7), about 6 min more "
-                   "for their first builds (4 Verilator compiles, two at a time)",
-            True: "about 1 min with the four designs built (44 s at load 1.6-2.6), about 7 min with none "
-                  "(6 min 42 s at load 5)"}
+ESTIMATE = {False: "about 20 min with the six designs built at load 3-4 (the two-pair runs, 500 frames a pair, "
+                   "14 min 25 s of it, both at once; the single-pair runs 4 min 48 s at load 2-2.7), a few "
+                   "min more for their first builds (6 Verilator compiles, two at a time)",
+            True: "about 1-2 min with the six designs built (2 min 3 s at load 3.8, the two-pair runs "
+                  "done after 39 s), about 6 min with none (5 min 47 s at load 3-4)"}
 #: The table after a run (``mlcms bench`` prints it), then these figures.
 summary_table = table
 HEADLINE = (
