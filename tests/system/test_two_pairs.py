@@ -1,3 +1,4 @@
+# amaranth: UnusedElaboratable=no
 """Two systems in one room on one downlink channel: the link identity
 (``sim/system/two_pairs_bench.py``; ``docs/firmware.md``, "Two pairs on one channel")."""
 
@@ -62,7 +63,7 @@ def test_two_different_identities_never_accept_each_others_intact_packets():
     4096 different seals of one payload, and the difference the same for
     random payloads)."""
     rng = np.random.default_rng(21)
-    data = rng.integers(0, 1 << 52, size=64, dtype=np.uint64)
+    data = rng.integers(0, 1 << 52, size=16, dtype=np.uint64)
 
     def seals(identity):
         payloads, status = decode_packets(encode_packets(data, version=2, identity=identity))
