@@ -238,6 +238,7 @@ def analyse(dut, pair, other, bench, rec, identity):
                 unexplained += 1
         # the one motor neither pair commands never moves
         assert words[2:4] == (0, 0), f"{pair.p}: motor 1 has current {words[2:4]}"
+    assert not unexplained, f"{pair.p}: {unexplained} DAC word pairs no frame's amplitude explains"
     return {
         "frames_own": len(pair.frames), "frames_foreign": len(other.frames),
         "taken_own": taken["own"], "taken_foreign": taken["foreign"], "undetected": taken["undetected"],
