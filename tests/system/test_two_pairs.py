@@ -2,6 +2,8 @@
 """Two systems in one room on one downlink channel: the link identity
 (``sim/system/two_pairs_bench.py``; ``docs/firmware.md``, "Two pairs on one channel")."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -14,11 +16,22 @@ IA, IB = IDENTITIES
 FRAMES = 16
 # (the first test run compiles the four-design top: about 55 s of its 75)
 
+#: The two gateware runs need a top of four designs, compiled for them
+#: alone: 78 s of a fresh suite that must stay under 8 min on 2 cores
+#: (docs/testing.md). The suite keeps the identity's algebra below and the
+#: platform's drop-and-count on its own pins (tests/firmware/test_format2.py);
+#: `mlcms bench system --quick` runs the two pairs (12 frames a pair) with
+#: these same checks, and MLCMS_SLOW_SYSTEM=1 runs these two tests too.
+slow = pytest.mark.skipif(not os.environ.get("MLCMS_SLOW_SYSTEM"),
+                          reason="two pairs on the four-design top, 78 s fresh: set MLCMS_SLOW_SYSTEM=1 "
+                                 "(or run mlcms bench system --quick; docs/firmware.md, 'Two pairs on one channel')")
+
 
 def foreign(r):
     return {k: r[k] for k in ("taken_foreign", "passed_foreign", "foreign_frames_on_dac", "foreign_dac_updates")}
 
 
+@slow
 @pytest.mark.long(75)
 def test_each_platform_obeys_only_its_own_ground_and_drops_and_counts_every_packet_of_the_other_pair():
     r = run(frames=FRAMES, ground_identities=(IA, IB))
@@ -38,6 +51,7 @@ def test_each_platform_obeys_only_its_own_ground_and_drops_and_counts_every_pack
         assert p["unexplained_dac_words"] == 0
 
 
+@slow
 @pytest.mark.long(15)
 def test_the_baseline_a_foreign_ground_sealing_with_this_platforms_identity_is_obeyed():
     """The uncured case on the same build: ground B seals with platform A's
