@@ -179,46 +179,64 @@ def run(bit_rate, mode, frames, *, ber=0.0, faults=(), seed=1, ppm=PPM, sclk_hz=
                   "control_hz": control_hz(bit_rate), "faults": list(faults), "seed": seed,
                   "result": str(result), "progress": str(progress)}
         params["sclk_hz"] = float(sclk_hz_for(bit_rate) if sclk_hz is None else sclk_hz)
-        state = {"phase": "emit", "error": None}
+        state = {"phase": "emit"}
 
         # What run_bench does, in steps, so that the phase can be shown.
         def job():
-            try:
-                with _EMIT_LOCK:
-                    if bit_rate not in _VERILOG:
-                        _VERILOG[bit_rate] = toolchain.emit(design(bit_rate), NAME)
-                state["phase"] = "compile"
-                build_dir = toolchain.compile_design(NAME, {f"{NAME}.v": _VERILOG[bit_rate]}, NAME)
-                state["phase"] = "configure"
-                toolchain.simulate(build_dir, NAME, "sim.system.system_bench", params=params)
-            except BaseException as e:       # handed to the caller's thread
-                state["error"] = e
+            with _EMIT_LOCK:
+                if bit_rate not in _VERILOG:
+                    _VERILOG[bit_rate] = toolchain.emit(design(bit_rate), NAME)
+            state["phase"] = "compile"
+            build_dir = toolchain.compile_design(NAME, {f"{NAME}.v": _VERILOG[bit_rate]}, NAME)
+            state["phase"] = "configure"
+            toolchain.simulate(build_dir, NAME, "sim.system.system_bench", params=params)
 
-        # The run in a thread, so that this one can follow it (the simulator
-        # itself runs in a subprocess).
-        worker = threading.Thread(target=job, name=f"system-{bit_rate}-{mode}", daemon=True)
-        worker.start()
-        k = 0
-        while worker.is_alive():
-            worker.join(poll_s)
-            lines = progress.read_text().split()
-            if len(lines) >= 2:
-                k = int(lines[-2])
-                if state["phase"] == "configure":
-                    state["phase"] = "simulate"
-            if on_progress is not None:
-                on_progress(state["phase"], k)
-        e = state["error"]
-        if isinstance(e, AssertionError):
-            text = [line.strip() for line in str(e).strip().splitlines() if line.strip()]
+        def phase(lines):
+            if len(lines) >= 2 and state["phase"] == "configure":
+                state["phase"] = "simulate"
+            return state["phase"]
+
+        def failed(text):
             first = text[1] if len(text) > 1 and text[0].startswith("cocotb tests failed") else text[0]
             log = next((line for line in text if "simulator log" in line), "")
-            raise RunFailed(f"{bit_rate} bit/s {mode}: {first[:300]}{' ' + log if log else ''}") from None
-        if e is not None:
-            raise e
+            return f"{bit_rate} bit/s {mode}: {first[:300]}{' ' + log if log else ''}"
+
+        _follow(job, f"system-{bit_rate}-{mode}", progress, phase, failed, on_progress, poll_s)
         if on_progress is not None:
             on_progress("done", frames)
         return json.loads(result.read_text())
+
+
+def _follow(work, name, progress, phase, failed, on_progress, poll_s):
+    """Run ``work()`` in a thread (the simulator itself runs in a
+    subprocess) and follow it: every ``poll_s`` seconds ``on_progress(
+    phase(lines), k)``, ``k`` the newest count of the bench's ``progress``
+    file (its lines). An ``AssertionError`` (the bench's checks) becomes
+    :class:`RunFailed` with ``failed(its non-empty lines)``; any other
+    error is raised as it is."""
+    error = []
+
+    def job():
+        try:
+            work()
+        except BaseException as e:       # handed to the caller's thread
+            error.append(e)
+
+    worker = threading.Thread(target=job, name=name, daemon=True)
+    worker.start()
+    k = 0
+    while worker.is_alive():
+        worker.join(poll_s)
+        lines = progress.read_text().split()
+        if len(lines) >= 2:
+            k = int(lines[-2])
+        if on_progress is not None:
+            on_progress(phase(lines), k)
+    if error and isinstance(error[0], AssertionError):
+        text = [line.strip() for line in str(error[0]).strip().splitlines() if line.strip()]
+        raise RunFailed(failed(text)) from None
+    if error:
+        raise error[0]
 
 
 #: The link identity's two-pair runs: frames per pair (full, quick).
@@ -251,35 +269,18 @@ def run_two_pairs(job, on_progress=None, poll_s=0.25):
     with tempfile.TemporaryDirectory(prefix="mlcms-two-pairs-") as tmp:
         progress = Path(tmp) / "progress"
         progress.write_text("")
-        state = {"error": None, "result": None}
+        result = {}
 
         def work():
-            try:
-                state["result"] = two_pairs(frames=job["frames"], identities=job["identities"],
-                                            ground_identities=job["ground_identities"],
-                                            progress=str(progress), emit_lock=_EMIT_LOCK)
-            except BaseException as e:       # handed to the caller's thread
-                state["error"] = e
+            result.update(two_pairs(frames=job["frames"], identities=job["identities"],
+                                    ground_identities=job["ground_identities"],
+                                    progress=str(progress), emit_lock=_EMIT_LOCK))
 
-        worker = threading.Thread(target=work, name=f"two-pairs-{job['case']}", daemon=True)
-        worker.start()
-        k = 0
-        while worker.is_alive():
-            worker.join(poll_s)
-            lines = progress.read_text().split()
-            if len(lines) >= 2:
-                k = int(lines[-2])
-            if on_progress is not None:
-                on_progress("simulate" if lines else "build", k)
-        e = state["error"]
-        if isinstance(e, AssertionError):
-            text = [line.strip() for line in str(e).strip().splitlines() if line.strip()]
-            raise RunFailed(f"two pairs ({job['case']}): {' '.join(text[:2])[:300]}") from None
-        if e is not None:
-            raise e
+        _follow(work, f"two-pairs-{job['case']}", progress, lambda lines: "simulate" if lines else "build",
+                lambda text: f"two pairs ({job['case']}): {' '.join(text[:2])[:300]}", on_progress, poll_s)
         if on_progress is not None:
             on_progress("done", job["frames"])
-        return state["result"]
+        return result
 
 
 #: Per platform, the ``link_identity`` keys and the two-pair bench's names for them.
