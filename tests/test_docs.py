@@ -143,4 +143,22 @@ def test_firmware_doc_states_the_setpoint_bound_the_platform_bench_checks():
             f"({bench.COMM_ROUND}) until the motor's channel is sampled + its compute "
             f"({bench.COMM_LATENCY}, `MultiCommutatorModel.latency_cycles`) + two DAC loops "
             f"(2 x {bench.DAC_LOOP})") in doc
-    assert "SPI frame (691)" in doc and "(604)" not in doc and "(630)" not in doc
+    assert "(604)" not in doc and "(630)" not in doc
+
+
+def test_firmware_doc_states_the_block_sizes_of_the_readme_build_table():
+    """docs/firmware.md's per-block sizes are those of README's core table
+    (the `make build` run the two docs quote), so one cannot go stale alone."""
+    table = {}
+    for line in (ROOT / "README.md").read_text().splitlines():
+        m = re.match(r"\s+(\w+)\s+clean\s+(\d+)\s", line)
+        if m:
+            table[m.group(1)] = int(m.group(2))
+    doc = " ".join((ROOT / "docs" / "firmware.md").read_text().split())
+    for phrase in (f"the receiver ({table['link_rx']} cells alone)",
+                   f"the transmitter ({table['link_tx_triggered']})",
+                   f"register file ({table['ground_regfile']} alone",
+                   f"the SPI frame ({table['ground_spi_frame']})",
+                   f"the selector ({table['cpt_primary_selector']})",
+                   f"the triggered transmitter ({table['link_tx_triggered']})"):
+        assert phrase in doc, f"docs/firmware.md does not say {phrase!r} (README's build table)"
