@@ -16,12 +16,14 @@ bit): +3.9 % / -4.0 % at 3 Mbaud on 24.756 MHz.
 
 from math import gcd
 
-from amaranth import Cat, Const, Module, Mux, Signal
+from amaranth import Cat, Const, Module, Signal
 from amaranth.lib import stream, wiring
 from amaranth.lib.cdc import FFSynchronizer
 from amaranth.lib.wiring import In, Out
 
 from contract.checks import check_int
+
+from ..link.strobe import FractionalStrobe
 
 __all__ = ["UARTReceiver", "UARTTransmitter", "check_uart_parameters", "MIN_CYCLES_PER_BIT"]
 
@@ -153,25 +155,20 @@ class UARTTransmitter(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        inc, mod = self.increment, self.modulus
         left = Signal(range(10))   # bits still to go after the one on the line
         shift = Signal(9)          # data bits then stop, LSB next
-        # The bit timer's accumulator ``acc`` (0 <= acc < mod) is kept as
-        # ``ahead`` = acc + inc - mod: a bit ends in a cycle exactly when
-        # ``ahead`` is not negative, so ``ready`` (which the register
-        # file's reply logic, CRC and all, waits on) comes from its sign
-        # flip-flop, not from an adder and a comparator; one adder of a
-        # chosen constant steps it.
-        ahead = Signal(range(inc - mod - 1, inc), init=inc - mod)
+        # The bit timer: the link's rate generator (its strobe a flip-flop,
+        # so ``ready``, which the register file's reply logic and CRC wait
+        # on, is not behind an adder and a comparator), restarted as a byte
+        # leaves idle; a byte that follows a stop bit keeps its phase (the
+        # exact rate). While idle it runs on unheeded.
+        m.submodules.timer = timer = FractionalStrobe(self.clk_hz, self.baud)
         accept = Signal()
         boundary = Signal()
-        m.d.comb += [boundary.eq(self.busy & ~ahead[-1]),
+        m.d.comb += [boundary.eq(self.busy & timer.strobe),
                      self.data.ready.eq(~self.busy | (boundary & (left == 0))),
-                     accept.eq(self.data.valid & self.data.ready)]
-        with m.If(accept & ~self.busy):
-            m.d.sync += ahead.eq(inc - mod)         # acc = 0
-        with m.Elif(self.busy):
-            m.d.sync += ahead.eq(ahead + Mux(boundary, inc - mod, inc))
+                     accept.eq(self.data.valid & self.data.ready),
+                     timer.restart.eq(accept & ~self.busy)]
 
         with m.If(boundary):
             with m.If(left != 0):
@@ -179,7 +176,6 @@ class UARTTransmitter(wiring.Component):
             with m.Else():
                 m.d.sync += [self.tx.eq(1), self.busy.eq(0)]
         with m.If(accept):
-            # a byte that follows a stop bit keeps the timer's phase (exact rate)
             m.d.sync += [self.tx.eq(0), shift.eq(Cat(self.data.payload, Const(1, 1))),
                          left.eq(9), self.busy.eq(1)]
         return m
