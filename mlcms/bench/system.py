@@ -473,8 +473,9 @@ def measure(quick):
 ESTIMATE = {False: "about 20 min with the six designs built at load 3-4 (the two-pair runs, 500 frames a pair, "
                    "14 min 25 s of it, both at once; the single-pair runs 4 min 48 s at load 2-2.7), a few "
                    "min more for their first builds (6 Verilator compiles, two at a time)",
-            True: "about 1-2 min with the six designs built (2 min 3 s at load 3.8, the two-pair runs "
-                  "done after 39 s), about 6 min with none (5 min 47 s at load 3-4)"}
+            True: "about 1-2 min with the six designs built (69 s at load 0.5, the two-pair runs done "
+                  "after 26 s; 2 min 3 s at load 3.8), about 3-6 min with none (3 min 4 s with the machine "
+                  "busy with a test run, 5 min 47 s at load 3-4)"}
 #: The table after a run (``mlcms bench`` prints it), then these figures.
 summary_table = table
 HEADLINE = (

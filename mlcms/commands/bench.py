@@ -7,8 +7,8 @@ from ..cli import UsageError
 #: What --help says of the --quick run times (measured; docs/<area>.md).
 QUICK_TIMES = ("Measured on this shared 2-core machine: cpt 11 s, control 14 s (load 4), actuator 26 s with "
                "its cache (busy), link 19 s (load 1), motion 32 s with its Verilog compiled (load 1), system "
-               "33 s with its 4 designs built, 89 s with none (4 Verilator compiles; the full run 2 min 27 s, "
-               "built; load 1-2) (docs/<area>.md)")
+               "69 s with its 6 designs built (load 0.5; over the one-minute aim since the two-pair runs), "
+               "3 min 4 s with none (6 Verilator compiles, the machine busy with a test run) (docs/<area>.md)")
 
 
 def add_arguments(p):
