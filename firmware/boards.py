@@ -31,8 +31,8 @@ BOARDS = ("icebreaker", "ulx3s")
 #: test that builds a board's design read it through
 #: :meth:`Board.options`.) Both boards build the whole design since issue
 #: 21's receiver and the pipelined transmitter and register file: the
-#: iCEBreaker's ground design with the selector is 4608 of 5280 logic
-#: cells (87 %) in the board build; a board that cannot hold it is set
+#: iCEBreaker's ground design with the selector is 4473 of 5280 logic
+#: cells (85 %) in the board build; a board that cannot hold it is set
 #: False here, and only here.
 GROUND_SELECTOR = {"icebreaker": True, "ulx3s": True}
 
